@@ -1,0 +1,1 @@
+"""SOLAR-GP: sparse online locally adaptive regression using Gaussian processes."""
