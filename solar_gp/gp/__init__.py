@@ -1,0 +1,7 @@
+"""The streaming sparse GP wing: numerical care, the frozen old posterior, the bound, the GPy model."""
+
+from .linalg import get_jitter, set_jitter
+from .osgpr import OSGPR
+from .streaming import StreamingPrior
+
+__all__ = ["OSGPR", "StreamingPrior", "get_jitter", "set_jitter"]

@@ -1,0 +1,124 @@
+"""The collapsed streaming VFE bound of Bui, Nguyen & Turner (2017), as a stateless inference function.
+
+``streaming_vfe(kern, X, Y, Z, likelihood, prior)`` returns GPy's triple (posterior, log marginal
+likelihood bound, gradient dict) plus the pieces needed to hand the posterior on. Notation (MATHS.md):
+``a`` old inducing inputs (from ``prior``), ``b`` the new inducing inputs ``Z``, ``f`` the batch ``X``.
+
+    Phi = Kbf Kfb / s2 + Kba Delta Kab      T = Kbb + Phi      c = Kbf Y / s2 + Kba eta
+    alpha = T^-1 c                          D = Lb^-1 T Lb^-T = I + Lb^-1 Phi Lb^-T
+
+With no prior (or ``M_a = 0``) the bound is Titsias' SGPR bound. Only Cholesky factors and triangular
+solves enter the bound; explicit inverses appear only in the gradients. Cost O(N M_b^2 + M_b^3 + M_a^3).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from GPy.inference.latent_function_inference import LatentFunctionInference
+from GPy.inference.latent_function_inference.posterior import Posterior
+
+from . import linalg
+from .streaming import StreamingPrior
+
+_LOG_2PI = np.log(2.0 * np.pi)
+
+
+class Handoff(NamedTuple):
+    """What the finished model passes on: its posterior as natural parameters at Z (MATHS.md)."""
+
+    Kbb: np.ndarray  # [M_b, M_b]  K(Z, Z) + jitter I, the next model's Kaa
+    Delta: np.ndarray  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1, PSD by construction
+    eta: np.ndarray  # [M_b, R]  Kbb^-1 c
+
+
+class _OldInducing(NamedTuple):
+    """The a-terms of the bound: old inducing inputs under the current hyperparameters."""
+
+    Kba: np.ndarray  # [M_b, M_a]
+    Kaa: np.ndarray  # [M_a, M_a]  K(Z_a, Z_a) + jitter I, current hyperparameters
+    P: np.ndarray  # [M_b, M_a]  Lb^-1 Kba
+
+
+def streaming_vfe(kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood,
+                  prior: StreamingPrior | None = None):
+    """The streaming VFE bound, its posterior and its gradients.
+
+    :param kern: a GPy kernel (current hyperparameters).
+    :param X: [N, d] new inputs (N may be 0 when ``prior`` is given).
+    :param Y: [N, R] new outputs.
+    :param Z: [M_b, d] new inducing inputs.
+    :param likelihood: a ``GPy.likelihoods.Gaussian``.
+    :param prior: the old posterior summary, or None for the first batch.
+    :returns: ``(posterior, log_marginal, grad_dict, handoff)``; ``grad_dict`` holds ``dL_dKbb``,
+        ``dL_dKbf``, ``dL_dKdiag``, ``dL_dKba``, ``dL_dKaa`` and ``dL_dthetaL``.
+    """
+    N, R = Y.shape
+    s2 = likelihood.variance.item()
+    has_old = prior is not None and prior.num_inducing > 0
+
+    Kbb = linalg.add_jitter(kern.K(Z))  # [M_b, M_b]
+    Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")
+    Kbf = kern.K(Z, X)  # [M_b, N]
+    Kff_diag = kern.Kdiag(X)  # [N]
+    A = linalg.solve_lower(Lb, Kbf)  # [M_b, N]
+    Phi_w = A @ A.T / s2  # [M_b, M_b]  Lb^-1 Phi Lb^-T
+    c = Kbf @ Y / s2  # [M_b, R]
+    if has_old:
+        Kba = kern.K(Z, prior.Z)
+        old = _OldInducing(Kba=Kba, Kaa=linalg.add_jitter(kern.K(prior.Z)), P=linalg.solve_lower(Lb, Kba))
+        PDP = old.P @ prior.Delta @ old.P.T  # [M_b, M_b]  Lb^-1 Kba Delta Kab Lb^-T
+        Phi_w = Phi_w + PDP
+        c = c + Kba @ prior.eta
+    Phi_w = linalg.symmetrize(Phi_w)
+    LD = linalg.cholesky(np.eye(Z.shape[0]) + Phi_w, "D = I + Lb^-1 Phi Lb^-T")
+    v = linalg.solve_lower(LD, linalg.solve_lower(Lb, c))  # [M_b, R]
+    alpha = linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(LD, v))  # [M_b, R]  T^-1 c
+
+    trace_Kff_minus_Qff = float(np.sum(Kff_diag) - np.sum(A**2))
+    log_marginal = (
+        -0.5 * N * R * (_LOG_2PI + np.log(s2))
+        - 0.5 * float(np.sum(Y**2)) / s2
+        - 0.5 * R * linalg.logdet_from_cholesky(LD)
+        + 0.5 * float(np.sum(v**2))
+        - 0.5 * R * trace_Kff_minus_Qff / s2
+    )
+    if has_old:
+        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * old.Kaa)) - float(np.trace(PDP)))
+        log_marginal += prior.constant
+
+    Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
+    T_inv = linalg.cho_inverse(Lb @ LD)  # [M_b, M_b]  Lb LD is the Cholesky factor of T
+    Delta_next = linalg.symmetrize(
+        linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(Lb, Phi_w).T)
+    )  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1
+
+    G = -0.5 * R * T_inv - 0.5 * alpha @ alpha.T  # dL/dT
+    H = 2.0 * G + R * Kbb_inv
+    residual = Y - Kbf.T @ alpha  # [N, R]
+    trace_Tinv_KbfKfb = float(np.sum(linalg.solve_lower(LD, A) ** 2))
+    grad_dict = {
+        "dL_dKbb": linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next),
+        "dL_dKbf": (H @ Kbf + alpha @ Y.T) / s2,
+        "dL_dKdiag": np.full(N, -0.5 * R / s2),
+        "dL_dthetaL": -0.5 * N * R / s2
+        + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
+    }
+    if has_old:
+        grad_dict["dL_dKba"] = H @ old.Kba @ prior.Delta + alpha @ prior.eta.T
+        grad_dict["dL_dKaa"] = -0.5 * R * prior.Delta
+
+    posterior = Posterior(
+        woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv), woodbury_vector=alpha, K=Kbb, K_chol=Lb
+    )
+    handoff = Handoff(Kbb=Kbb, Delta=Delta_next, eta=linalg.cho_solve(Lb, c))
+    return posterior, log_marginal, grad_dict, handoff
+
+
+class StreamingVFE(LatentFunctionInference):
+    """GPy inference object for :class:`~solar_gp.OSGPR`: calls :func:`streaming_vfe`."""
+
+    def inference(self, kern, X, Y, Z, likelihood, prior=None):
+        """See :func:`streaming_vfe`."""
+        return streaming_vfe(kern, X, Y, Z, likelihood, prior)

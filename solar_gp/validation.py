@@ -1,0 +1,37 @@
+"""Checks on arrays where data comes in, raising a ``ValueError`` that names the argument and the problem."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def as_matrix(value, name: str, *, columns: int | None = None, allow_empty: bool = False) -> np.ndarray:
+    """``value`` as a finite float array of shape [N, columns], or a ``ValueError`` saying what is wrong.
+
+    :param value: array-like, expected 2-D.
+    :param name: the argument's name, for the message.
+    :param columns: the required number of columns, or None for any.
+    :param allow_empty: whether N = 0 rows is acceptable.
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be a numeric array: {err}") from None
+    if array.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array (rows x columns), got shape {array.shape}")
+    if columns is not None and array.shape[1] != columns:
+        raise ValueError(f"{name} must have {columns} column(s), got shape {array.shape}")
+    if array.shape[0] == 0 and not allow_empty:
+        raise ValueError(f"{name} is empty (shape {array.shape}): at least one row is needed")
+    if not np.all(np.isfinite(array)):
+        bad = int(np.sum(~np.isfinite(array)))
+        raise ValueError(f"{name} contains {bad} NaN or infinite value(s)")
+    return array
+
+
+def matching_rows(X: np.ndarray, Y: np.ndarray, x_name: str = "X", y_name: str = "Y") -> None:
+    """Raise a ``ValueError`` unless X and Y have the same number of rows."""
+    if X.shape[0] != Y.shape[0]:
+        raise ValueError(
+            f"{x_name} and {y_name} must have the same number of rows, got {X.shape[0]} and {Y.shape[0]}"
+        )
