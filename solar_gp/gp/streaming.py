@@ -54,9 +54,12 @@ class StreamingPrior:
         for name, array in (("Z", Z), ("Kaa", Kaa), ("Delta", Delta), ("eta", eta)):
             if not np.all(np.isfinite(array)):
                 raise ValueError(f"StreamingPrior.{name} contains NaN or infinite values")
-        for name, array in (("Z", Z), ("Kaa", Kaa), ("Delta", Delta), ("eta", eta)):
             object.__setattr__(self, name, array)
         object.__setattr__(self, "constant", self._bound_constant())
+
+    def __reduce__(self):
+        """Pickle as the constructor call, so a loaded prior is validated and read-only again."""
+        return (StreamingPrior, (self.Z, self.Kaa, self.Delta, self.eta))
 
     @classmethod
     def uninformative(cls, Z: np.ndarray, Kaa: np.ndarray, output_dim: int) -> StreamingPrior:

@@ -1,0 +1,51 @@
+"""solar_gp.gp.linalg: the one jitter setting and the factorisation helpers."""
+
+import numpy as np
+import pytest
+
+import solar_gp
+from solar_gp.gp import linalg
+
+
+def test_set_jitter_returns_previous_and_is_package_wide():
+    original = solar_gp.get_jitter()
+    try:
+        assert solar_gp.set_jitter(1e-5) == original
+        assert linalg.get_jitter() == 1e-5
+        assert solar_gp.set_jitter(original) == 1e-5
+    finally:
+        solar_gp.set_jitter(original)
+
+
+@pytest.mark.parametrize("bad", [-1e-6, np.nan, np.inf, "x"])
+def test_set_jitter_rejects_bad_values(bad):
+    original = solar_gp.get_jitter()
+    with pytest.raises(ValueError):
+        solar_gp.set_jitter(bad)
+    assert solar_gp.get_jitter() == original
+
+
+def test_jitter_context_restores():
+    original = solar_gp.get_jitter()
+    with linalg.jitter(1e-3):
+        K = linalg.add_jitter(np.zeros((2, 2)))
+    np.testing.assert_allclose(K, 1e-3 * np.eye(2))
+    assert solar_gp.get_jitter() == original
+
+
+def test_cholesky_solves_and_logdet():
+    rng = np.random.default_rng(0)
+    B = rng.standard_normal((5, 5))
+    K = B @ B.T + 5 * np.eye(5)
+    L = linalg.cholesky(K)
+    rhs = rng.standard_normal((5, 3))
+    np.testing.assert_allclose(L @ L.T, K, atol=1e-12)
+    np.testing.assert_allclose(linalg.cho_solve(L, rhs), np.linalg.solve(K, rhs), atol=1e-12)
+    np.testing.assert_allclose(linalg.cho_inverse(L), np.linalg.inv(K), atol=1e-12)
+    np.testing.assert_allclose(linalg.solve_lower_transpose(L, rhs), np.linalg.solve(L.T, rhs), atol=1e-12)
+    assert linalg.logdet_from_cholesky(L) == pytest.approx(np.linalg.slogdet(K)[1], abs=1e-12)
+
+
+def test_cholesky_failure_names_the_matrix():
+    with pytest.raises(linalg.NotPositiveDefiniteError, match="my matrix"):
+        linalg.cholesky(np.array([[1.0, 2.0], [2.0, 1.0]]), "my matrix")
