@@ -12,9 +12,11 @@ from collections.abc import Iterator
 
 import numpy as np
 import scipy.linalg
+import threadpoolctl
 
 _DEFAULT_JITTER = 1e-6
 _jitter = _DEFAULT_JITTER
+_blas_controller: threadpoolctl.ThreadpoolController | None = None
 
 
 class NotPositiveDefiniteError(np.linalg.LinAlgError):
@@ -47,6 +49,19 @@ def jitter(value: float) -> Iterator[float]:
         yield value
     finally:
         set_jitter(previous)
+
+
+def single_threaded_blas() -> contextlib.AbstractContextManager:
+    """Context manager running BLAS/LAPACK on one thread.
+
+    Every matrix here is small (M up to a few hundred): a multi-threaded OpenBLAS spends far longer
+    waking threads than computing (a 10 x 10 triangular solve took 0.7 ms threaded on a busy 2-core
+    machine, 9 us on one thread), so optimisation runs inside this context.
+    """
+    global _blas_controller
+    if _blas_controller is None:
+        _blas_controller = threadpoolctl.ThreadpoolController()
+    return _blas_controller.limit(limits=1)
 
 
 def add_jitter(K: np.ndarray) -> np.ndarray:
