@@ -1,0 +1,236 @@
+"""SolarGP: partition semantics, equivalence with one OSGPR chain, growing domains, snapshots, bad input."""
+
+import logging
+import pickle
+
+import GPy
+import numpy as np
+import pytest
+
+from solar_gp import OSGPR, SolarGP
+from solar_gp.local import solar as solar_module
+
+MAX_ITERS = 30
+
+
+def sine_batch(low, high, n=20, *, seed=0, noise=0.05):
+    """n pairs of x in [low, high) -> [sin x, cos x] plus noise: X [n, 1], Y [n, 2]."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(low, high, (n, 1))
+    return X, np.hstack([np.sin(X), np.cos(X)]) + noise * rng.standard_normal((n, 2))
+
+
+def grown(solar, num_batches, width=1.0, n=20):
+    """Initialise on [0, width) and stream the next num_batches - 1 adjacent intervals."""
+    solar.initialize(*sine_batch(0.0, width, n=n, seed=0))
+    for i in range(1, num_batches):
+        solar.update(*sine_batch(i * width, (i + 1) * width, n=n, seed=i))
+    return solar
+
+
+def state_of(solar):
+    """Everything observable about a SolarGP's learned state, for before/after comparisons."""
+    Xs = np.linspace(-1, 6, 15)[:, None]
+    return (solar.num_models, solar.centers.copy(), solar.pair_counts.copy(), solar.W.copy(),
+            *solar.predict(Xs), solar.base_model.param_array.copy())
+
+
+def assert_same_state(a, b):
+    assert a[0] == b[0]
+    for x, y in zip(a[1:], b[1:]):
+        np.testing.assert_array_equal(x, y)
+
+
+# ---------------------------------------------------------------- partition semantics
+
+def test_near_pair_joins_and_far_pair_opens_a_model():
+    solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=25))
+    centre = solar.centers[0].copy()
+    solar.update(np.array([[centre[0] + 1e-3]]), np.array([[0.5, 0.8]]))
+    assert solar.num_models == 1 and solar.pair_counts.tolist() == [26]
+    far = centre + 10.0 / np.sqrt(solar.W)
+    solar.update(far[None, :], np.array([[0.0, 1.0]]))
+    assert solar.num_models == 2 and solar.pair_counts.tolist() == [26, 1]
+    np.testing.assert_allclose(solar.centers[1], far)
+
+
+def test_centres_are_running_means_of_their_pairs():
+    solar = SolarGP(num_inducing=8, w_gen=0.0, max_iters=MAX_ITERS, seed=0)
+    X0, Y0 = sine_batch(0.0, 1.0, n=25, seed=1)
+    X1, Y1 = sine_batch(0.5, 2.0, n=15, seed=2)
+    solar.initialize(X0, Y0)
+    solar.update(X1, Y1)
+    np.testing.assert_allclose(solar.centers, np.vstack([X0, X1]).mean(axis=0, keepdims=True), atol=1e-12)
+
+
+def test_metric_follows_the_base_models_lengthscales():
+    solar = grown(SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0), 3)
+    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values ** 2)
+    before = solar.W.copy()
+    solar.update(*sine_batch(3.0, 4.0, seed=9))
+    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values ** 2)
+    assert not np.allclose(before, solar.W)
+
+
+def test_w_gen_zero_equals_one_osgpr_chain():
+    M, seed = 10, 3
+    solar = SolarGP(num_inducing=M, w_gen=0.0, max_iters=MAX_ITERS, seed=seed)
+    batches = [sine_batch(i * 1.0, (i + 1) * 1.5, n=20, seed=i) for i in range(4)]
+    solar.initialize(*batches[0])
+    X0 = batches[0][0]
+    Z0 = X0[np.random.default_rng(seed).choice(X0.shape[0], M, replace=False)]
+    chain = OSGPR(*batches[0], GPy.kern.RBF(1, ARD=True), Z0,
+                  likelihood=GPy.likelihoods.Gaussian(variance=solar.noise_variance))
+    chain.optimize(max_iters=MAX_ITERS)
+    for X, Y in batches[1:]:
+        solar.update(X, Y)
+        chain = chain.update(X, Y)
+        chain.optimize(max_iters=MAX_ITERS)
+    assert solar.num_models == 1
+    Xs = np.linspace(-1, 7, 40)[:, None]
+    mean, var = solar.predict(Xs)
+    chain_mean, chain_var = chain.predict(Xs)
+    np.testing.assert_allclose(mean, chain_mean, atol=1e-10)
+    np.testing.assert_allclose(var, np.broadcast_to(chain_var, var.shape), atol=1e-10)
+
+
+def test_growing_domain_spawns_models_and_keeps_old_regions():
+    solar = grown(SolarGP(num_inducing=8, w_gen=0.5, weighting="precision", max_iters=MAX_ITERS, seed=0),
+                  num_batches=8, width=1.5)
+    assert solar.num_models >= 3
+    assert solar.pair_counts.sum() == 8 * 20
+    Xs = np.linspace(0.0, 12.0, 200)[:, None]
+    rmse = np.sqrt(np.mean((solar.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2))
+    assert rmse < 0.1
+
+
+def test_new_local_models_grow_their_inducing_inputs_to_m():
+    solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=20))
+    far = solar.centers[0] + 10.0 / np.sqrt(solar.W)
+    solar.update(np.vstack([far, far + 0.01])[:, :], np.zeros((2, 2)))
+    assert solar.local_models[1].Z.shape[0] == 2
+    solar.update(far + np.linspace(0.0, 0.05, 8)[:, None], np.zeros((8, 2)))
+    assert solar.local_models[1].Z.shape[0] == 6
+
+
+@pytest.mark.parametrize("seeding", ["hyperparameters", "posterior"])
+def test_both_seeding_rules_open_working_models(seeding):
+    solar = grown(SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0),
+                  num_batches=4, width=1.5)
+    new = solar.local_models[-1]
+    assert (new.prior is not None) == (seeding == "posterior")
+    Xs = np.linspace(4.5, 6.0, 20)[:, None]
+    assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
+
+
+def test_inducing_refresh_mixes_in_new_pairs():
+    solar = SolarGP(num_inducing=10, w_gen=0.0, inducing_refresh=0.5, max_iters=0, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=20))
+    X1, Y1 = sine_batch(5.0, 6.0, n=20, seed=1)
+    solar.update(X1, Y1)
+    Z = solar.local_models[0].Z.values
+    assert np.sum(Z >= 5.0) == 5
+
+
+# ---------------------------------------------------------------- the cap
+
+def test_cap_sends_pairs_to_the_nearest_model_by_default():
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.9, max_models=2, max_iters=MAX_ITERS, seed=0), 5)
+    assert solar.num_models == 2 and solar.num_dropped == 0
+    assert solar.pair_counts.sum() == 100
+
+
+def test_cap_with_drop_counts_and_warns(caplog):
+    with caplog.at_level(logging.WARNING):
+        solar = grown(SolarGP(num_inducing=6, w_gen=0.9, max_models=1, on_cap="drop", max_iters=MAX_ITERS,
+                              seed=0), 3)
+    assert solar.num_models == 1 and solar.num_dropped > 0
+    assert solar.pair_counts.sum() + solar.num_dropped == 60
+    assert "dropped" in caplog.text
+
+
+# ---------------------------------------------------------------- prediction and snapshot
+
+@pytest.mark.parametrize("weighting, top_k", [("paper", None), ("nearest", None), ("top_k", 2),
+                                              ("inverse_variance", None), ("precision", None)])
+def test_snapshot_equals_predict(weighting, top_k):
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.6, weighting=weighting, top_k=top_k, max_iters=MAX_ITERS,
+                          seed=0), 4)
+    snapshot = pickle.loads(pickle.dumps(solar.snapshot()))
+    for Xs in (np.array([[1.3]]), np.linspace(-2, 6, 1000)[:, None]):
+        for ours, theirs in zip(snapshot.predict(Xs), solar.predict(Xs)):
+            np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-10)
+
+
+def test_predict_shapes_and_positive_variance():
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 3)
+    mean, var = solar.predict(np.linspace(0, 3, 7)[:, None])
+    assert mean.shape == var.shape == (7, 2) and np.all(var > 0)
+
+
+# ---------------------------------------------------------------- bad input; nothing lost
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"num_inducing": 0}, "num_inducing"), ({"w_gen": 1.5}, "w_gen"), ({"weighting": "magic"}, "weighting"),
+    ({"weighting": "top_k"}, "top_k"), ({"max_models": 0}, "max_models"), ({"on_cap": "ignore"}, "on_cap"),
+    ({"new_model_seeding": "both"}, "new_model_seeding"), ({"inducing_refresh": -0.1}, "inducing_refresh"),
+    ({"noise_variance": 0.0}, "noise_variance"), ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
+    ({"base_inducing": 0}, "base_inducing"), ({"max_iters": -1}, "max_iters"),
+])
+def test_bad_settings_are_rejected(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        SolarGP(**kwargs)
+
+
+def test_use_before_initialize_is_a_clear_error():
+    solar = SolarGP()
+    for call in (lambda: solar.update(np.zeros((1, 1)), np.zeros((1, 2))), lambda: solar.predict(np.zeros((1, 1))),
+                 solar.snapshot, lambda: solar.num_models):
+        with pytest.raises(RuntimeError, match="initialize"):
+            call()
+
+
+@pytest.mark.parametrize("X, Y, message", [
+    (np.zeros((3, 2)), np.zeros((3, 2)), "X must have 1 column"),
+    (np.zeros((3, 1)), np.zeros((3, 3)), "Y must have 2 column"),
+    (np.zeros((3, 1)), np.zeros((2, 2)), "same number of rows"),
+    (np.full((3, 1), np.nan), np.zeros((3, 2)), "X contains"),
+    (np.zeros((0, 1)), np.zeros((0, 2)), "X is empty"),
+    (np.zeros(3), np.zeros((3, 2)), "X must be a 2-D"),
+])
+def test_bad_update_raises_and_changes_nothing(X, Y, message):
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 2)
+    before = state_of(solar)
+    with pytest.raises(ValueError, match=message):
+        solar.update(X, Y)
+    with pytest.raises(ValueError):
+        solar.predict(X[:, :0] if X.ndim == 2 else X)
+    assert_same_state(before, state_of(solar))
+
+
+def test_failure_during_training_leaves_the_model_as_it_was(monkeypatch):
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 2)
+    before = state_of(solar)
+    calls = []
+    original_optimize = OSGPR.optimize
+
+    def failing_optimize(self, *args, **kwargs):
+        calls.append(self.name)
+        if len(calls) == 2:
+            raise np.linalg.LinAlgError("injected failure in the second model trained")
+        return original_optimize(self, *args, **kwargs)
+
+    monkeypatch.setattr(solar_module.OSGPR, "optimize", failing_optimize)
+    with pytest.raises(np.linalg.LinAlgError, match="injected"):
+        solar.update(*sine_batch(1.0, 5.0, n=20, seed=7))
+    assert calls[0] == "base"
+    assert_same_state(before, state_of(solar))
+
+
+def test_bad_initialize_input():
+    with pytest.raises(ValueError, match="Y contains"):
+        SolarGP().initialize(np.zeros((5, 1)), np.full((5, 2), np.inf))
+    with pytest.raises(ValueError, match="kernel has input_dim 2"):
+        SolarGP(kernel=GPy.kern.RBF(2)).initialize(np.zeros((5, 1)), np.zeros((5, 2)))
