@@ -1,0 +1,92 @@
+"""YAML configurations turned into validated, frozen dataclasses at the edge of the library.
+
+A config class is a frozen dataclass whose fields have defaults; :func:`from_mapping` builds one from a
+mapping (nested dataclasses from nested mappings), rejecting unknown keys and values of the wrong type
+with a ``ValueError`` that names the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+C = TypeVar("C")
+
+
+def from_mapping(cls: type[C], mapping: dict[str, Any] | None, *, where: str = "") -> C:
+    """An instance of the dataclass ``cls`` from ``mapping``; missing keys take their defaults.
+
+    :param cls: a dataclass type.
+    :param mapping: keys and values, as read from YAML.
+    :param where: the key path of ``mapping`` inside the file, for error messages.
+    """
+    mapping = {} if mapping is None else mapping
+    if not isinstance(mapping, dict):
+        raise ValueError(f"{where or cls.__name__} must be a mapping, got {type(mapping).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(mapping) - set(fields))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in {where or cls.__name__}; valid keys: {sorted(fields)}")
+    hints = typing.get_type_hints(cls)
+    values = {name: _coerce(hints[name], value, f"{where}.{name}" if where else name)
+              for name, value in mapping.items()}
+    return cls(**values)
+
+
+def to_mapping(config) -> dict[str, Any]:
+    """The plain-data form of a config dataclass (for writing beside results)."""
+    return dataclasses.asdict(config)
+
+
+def load_config(cls: type[C], path: str | Path) -> C:
+    """Read the YAML file at ``path`` into the config class ``cls``."""
+    path = Path(path)
+    try:
+        mapping = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"config file {path} does not exist") from None
+    except yaml.YAMLError as err:
+        raise ValueError(f"config file {path} is not valid YAML: {err}") from None
+    return from_mapping(cls, mapping, where=path.name)
+
+
+def _coerce(hint, value, where: str):
+    """``value`` checked against the type ``hint`` (int may stand for float; lists become tuples)."""
+    origin = typing.get_origin(hint)
+    if dataclasses.is_dataclass(hint):
+        return from_mapping(hint, value, where=where)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(hint)
+        if value is None and type(None) in options:
+            return None
+        errors = []
+        for option in (o for o in options if o is not type(None)):
+            try:
+                return _coerce(option, value, where)
+            except ValueError as err:
+                errors.append(str(err))
+        raise ValueError(errors[0])
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where} must be a list, got {value!r}")
+        args = typing.get_args(hint)
+        item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
+        if item is None and len(args) != len(value):
+            raise ValueError(f"{where} must have {len(args)} entries, got {len(value)}")
+        return tuple(_coerce(item or args[i], v, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is typing.Literal:
+        if value not in typing.get_args(hint):
+            raise ValueError(f"{where} must be one of {typing.get_args(hint)}, got {value!r}")
+        return value
+    if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if hint is Any or (isinstance(hint, type) and isinstance(value, hint) and not
+                       (hint is int and isinstance(value, bool))):
+        return value
+    name = getattr(hint, "__name__", str(hint))
+    raise ValueError(f"{where} must be of type {name}, got {value!r}")

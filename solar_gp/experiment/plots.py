@@ -1,0 +1,44 @@
+"""Figures of the paper's experiments, drawn with matplotlib on the Agg backend (no screen needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot_growing_sine(result, path: str | Path) -> Path:
+    """Fig. 3: single sparse GP (top) and SOLAR-GP (bottom) on the growing sine, inducing inputs marked.
+
+    :param result: a :class:`~solar_gp.experiment.sine.GrowingSineResult`.
+    :param path: where to write the PNG.
+    """
+    X_test, truth = result.X_test, np.sin(result.X_test)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for axis, name, mean in ((top, "SGPR (batch)", result.sgpr.predict(X_test)[0]),
+                             (bottom, "SOLAR-GP", result.solar.predict(X_test)[0])):
+        axis.plot(result.X, result.Y, ".", color="0.7", markersize=3, label="data")
+        axis.plot(X_test, truth, "k--", linewidth=1, label="sin(x)")
+        axis.plot(X_test, mean, "b", linewidth=1.5, label=f"{name} (RMSE {result.rmse[name]:.3f})")
+        axis.legend(loc="lower left", fontsize=8)
+    top.plot(result.sgpr.Z, np.full(result.sgpr.Z.shape[0], -1.4), "r|", markersize=12)
+    colours = plt.cm.tab10(np.arange(result.solar.num_models) % 10)
+    for colour, model in zip(colours, result.solar.local_models):
+        bottom.plot(model.Z, np.full(model.Z.shape[0], -1.4), "|", color=colour, markersize=12)
+    top.set_title(f"Titsias SGPR, {result.sgpr.Z.shape[0]} inducing inputs")
+    bottom.set_title(f"SOLAR-GP, {result.solar.num_models} local models (inducing inputs coloured by model)")
+    bottom.set_xlabel("x")
+    return _save(fig, path)
+
+
+def _save(fig, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
