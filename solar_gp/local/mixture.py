@@ -1,0 +1,188 @@
+"""Weighting rules that combine the predictions of K local models (eq. (17) and alternatives).
+
+A query ``x`` has a proximity ``w_k`` (eq. (11)) to each local model and a predictive variance ``V_k``
+under it. A weighting rule turns these into mixture weights ``p_k`` (non-negative, summing to one), and
+the combined prediction is the moment-matched mixture ``sum_k p_k N(mu_k, v_k)``.
+
+Rules (``WEIGHTING_RULES``):
+
+``"paper"``
+    eq. (17): ``p_k ∝ w_k exp(-V_k)``.
+``"nearest"``
+    all weight on the model of largest ``w_k``; the simplest rule of §III-4.
+``"top_k"``
+    eq. (17) restricted to the ``top_k`` models of largest ``w_k``.
+``"inverse_variance"``
+    the rule of the published SOLAR-GP code (``LocalModels.prediction`` in ucsdarclab/SOLAR-GP):
+    ``p_k ∝ w_k / V_k`` over the ``top_k`` (default 3) models with the largest ``w_k / V_k``.
+``"precision"``
+    ``p_k ∝ w_k / V_k`` over all models: proximity acts as a prior responsibility and the predictive
+    precision ``1 / V_k`` as the confidence of each expert, the weighting that minimises the variance of
+    a combination of independent estimates. Unlike ``exp(-V_k)`` it is invariant to the units of the
+    outputs (rescaling ``y`` rescales every ``V_k`` alike and leaves ``p`` unchanged), and unlike the
+    published rule it has no hard cut-off, so the combined prediction is continuous in ``x``.
+
+All rules are computed from ``log w_k`` with a log-sum-exp normalisation, so queries far from every
+centre (where each ``w_k`` underflows to ``0``) still get well-defined weights. Models tied with the
+k-th largest are kept by the restricted rules.
+"""
+
+import numpy as np
+
+from solar_gp.local.partition import log_proximity
+
+WEIGHTING_RULES = ("paper", "nearest", "top_k", "inverse_variance", "precision")
+
+PUBLISHED_TOP_K = 3
+"""Number of models the published code's ``"inverse_variance"`` rule combines."""
+
+VARIANCE_FLOOR = 1e-15
+"""Smallest variance reported, as in GPy's ``Posterior._raw_predict``."""
+
+
+def mixture_weights(log_w, var, rule="paper", *, top_k=None):
+    """Mixture weights of the local models for each query.
+
+    :param log_w: log proximities ``log w_k`` of eq. (11), ``[N, K]``
+    :param var: predictive variance ``V_k`` of each model at each query (mean over outputs), ``[N, K]``
+    :param rule: one of ``WEIGHTING_RULES`` (see the module docstring)
+    :param top_k: number of models combined: required by ``"top_k"``, optional for
+        ``"inverse_variance"`` (default ``PUBLISHED_TOP_K``), not accepted by the other rules
+    :returns: weights ``p``, rows summing to one, ``[N, K]``
+    """
+    top_k = check_rule(rule, top_k)
+    log_w = np.asarray(log_w, dtype=float)
+    var = np.asarray(var, dtype=float)
+    if log_w.ndim != 2 or log_w.shape[1] == 0:
+        raise ValueError(f"log_w must be [N, K] with K >= 1, got shape {log_w.shape}")
+    if var.shape != log_w.shape:
+        raise ValueError(f"var must have the shape of log_w {log_w.shape}, got {var.shape}")
+    if np.any(np.isnan(log_w)) or np.any(log_w == np.inf):
+        raise ValueError("log_w must not contain NaN or +inf")
+    if not np.all(np.isfinite(log_w.max(axis=1))):
+        raise ValueError("every row of log_w needs a finite entry (some w_k > 0)")
+    if not np.all(np.isfinite(var)) or np.any(var <= 0):
+        raise ValueError("var must be finite and positive")
+    return _weights(log_w, var, rule, top_k)
+
+
+def combine(p, means, variances):
+    """Mean and variance of the mixture ``sum_k p_k N(mu_k, v_k)``, per query and output.
+
+    ``mean = sum_k p_k mu_k`` and ``var = sum_k p_k (v_k + (mu_k - mean)**2)``, floored at
+    ``VARIANCE_FLOOR``.
+
+    :param p: mixture weights, ``[N, K]``
+    :param means: local predictive means, ``[K, N, R]``
+    :param variances: local predictive variances, ``[K, N, R]`` or broadcastable to it
+    :returns: ``(mean, var)``, each ``[N, R]``
+    """
+    p = np.asarray(p, dtype=float)
+    means = np.asarray(means, dtype=float)
+    if means.ndim != 3:
+        raise ValueError(f"means must be [K, N, R], got shape {means.shape}")
+    if p.shape != means.shape[:2][::-1]:
+        raise ValueError(f"p must be [N, K] = {means.shape[:2][::-1]}, got shape {p.shape}")
+    try:
+        variances = np.broadcast_to(np.asarray(variances, dtype=float), means.shape)
+    except ValueError:
+        raise ValueError(
+            f"variances must broadcast to the shape of means {means.shape}, got {np.shape(variances)}"
+        ) from None
+    if np.any(variances < 0):
+        raise ValueError("variances must be non-negative")
+    return _moments(p, means.transpose(1, 0, 2), variances.transpose(1, 0, 2))
+
+
+def mixture_predict(models, centers, W, X, *, weighting="paper", top_k=None):
+    """Reference local-model prediction: each model's ``predict``, weighted and combined.
+
+    This is the plain composition of GPy predictions, ``log_proximity``, ``mixture_weights`` and
+    ``combine`` that :class:`~solar_gp.local.snapshot.PredictorSnapshot` reproduces quickly.
+
+    :param models: K GPy models with Gaussian likelihoods (``predict`` includes the noise variance)
+    :param centers: model centres, ``[K, d]``
+    :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
+    :param X: queries, ``[N, d]``
+    :param weighting: one of ``WEIGHTING_RULES``
+    :param top_k: see :func:`mixture_weights`
+    :returns: ``(mean, var)``, each ``[N, R]``
+    """
+    log_w = log_proximity(X, centers, W)  # [N, K]
+    if log_w.shape[1] != len(models):
+        raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centres")
+    predictions = [m.predict(np.asarray(X, dtype=float)) for m in models]
+    means = np.stack([mu for mu, _ in predictions])  # [K, N, R]
+    variances = np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])  # [K, N, R]
+    p = mixture_weights(log_w, variances.mean(axis=2).T, weighting, top_k=top_k)
+    return combine(p, means, variances)
+
+
+def check_rule(rule, top_k):
+    """Validate a weighting rule and its ``top_k``; return the ``top_k`` the rule uses.
+
+    :raises ValueError: for an unknown rule or a ``top_k`` the rule does not take
+    """
+    if rule not in WEIGHTING_RULES:
+        raise ValueError(f"unknown weighting rule {rule!r}; valid rules are {WEIGHTING_RULES}")
+    if top_k is not None and (isinstance(top_k, bool) or int(top_k) != top_k or top_k < 1):
+        raise ValueError(f"top_k must be a positive integer, got {top_k!r}")
+    if rule == "top_k":
+        if top_k is None:
+            raise ValueError("weighting rule 'top_k' requires top_k")
+        return int(top_k)
+    if rule == "inverse_variance":
+        return PUBLISHED_TOP_K if top_k is None else int(top_k)
+    if top_k is not None:
+        raise ValueError(f"top_k is used by the rules 'top_k' and 'inverse_variance', not {rule!r}")
+    return None
+
+
+def _weights(log_w, var, rule, top_k):
+    """Weights over the last axis of ``log_w`` and ``var`` ``[..., K]``, without validation."""
+    if rule == "nearest":
+        p = np.zeros_like(log_w)
+        np.put_along_axis(p, np.argmax(log_w, axis=-1)[..., None], 1.0, axis=-1)
+        return p
+    if rule in ("paper", "top_k"):
+        score = log_w - var  # log(w_k exp(-V_k)), eq. (17)
+    else:
+        score = log_w - np.log(var)  # log(w_k / V_k)
+    if rule == "top_k":
+        score = _restrict(score, log_w, top_k)
+    elif rule == "inverse_variance":
+        score = _restrict(score, score, top_k)
+    score -= score.max(axis=-1, keepdims=True)  # log-sum-exp normalisation
+    p = np.exp(score, out=score)
+    p /= p.sum(axis=-1, keepdims=True)
+    return p
+
+
+def _restrict(score, key, k):
+    """``score`` with the entries outside the ``k`` largest ``key`` of each row set to ``-inf``.
+
+    Entries tied with the k-th largest are kept, so the selection never depends on the order of models.
+    """
+    num_models = key.shape[-1]
+    if k >= num_models:
+        return score
+    kth = np.partition(key, num_models - k, axis=-1)[..., num_models - k, None]
+    return np.where(key >= kth, score, -np.inf)
+
+
+def _moments(p, means, variances):
+    """Mixture moments over the K axis, without validation.
+
+    :param p: ``[..., K]``
+    :param means: ``[..., K, R]``
+    :param variances: ``[..., K, R]``, or ``[..., K, 1]`` for variances shared by all outputs
+    :returns: ``(mean, var)``, each ``[..., R]``
+    """
+    p = p[..., None, :]  # [..., 1, K]
+    mean = p @ means  # [..., 1, R]
+    spread = means - mean
+    spread *= spread
+    spread += variances  # v_k + (mu_k - mean)**2, [..., K, R]
+    var = p @ spread
+    np.maximum(var, VARIANCE_FLOOR, out=var)
+    return mean[..., 0, :], var[..., 0, :]

@@ -1,0 +1,191 @@
+"""Partitioning of the input space into local models: the distance metric of eq. (11) and the w_gen rule.
+
+A local model k is described by its centre ``c_k`` (the mean of the inputs assigned to it) and the
+number of inputs it has received. A new input joins the model it is closest to under eq. (11) when that
+proximity reaches the threshold ``w_gen``; otherwise it opens a new model centred on itself.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+CAP_POLICIES = ("nearest", "drop")
+
+
+def log_proximity(X, centers, W):
+    """Log of the proximity of eq. (11), ``log w_k = -1/2 (x - c_k)' W (x - c_k)``.
+
+    Working in log space keeps distant points distinguishable: their proximities would all underflow
+    to ``0`` in linear space.
+
+    :param X: inputs, ``[N, d]``
+    :param centers: model centres, ``[K, d]``
+    :param W: the diagonal of the metric ``W`` (``1 / lengthscale**2`` of the base model), ``[d]``
+    :returns: log proximities, ``[N, K]``
+    """
+    X = _check_inputs(X, "X")
+    centers = _check_inputs(centers, "centers", input_dim=X.shape[1])
+    W = _check_metric(W, X.shape[1])
+    diff = X[:, None, :] - centers[None, :, :]  # [N, K, d]
+    return -0.5 * (diff * diff) @ W
+
+
+def proximity(X, centers, W):
+    """Proximity of eq. (11), ``w_k = exp(-1/2 (x - c_k)' W (x - c_k))``.
+
+    :param X: inputs, ``[N, d]``
+    :param centers: model centres, ``[K, d]``
+    :param W: the diagonal of the metric ``W``, ``[d]``
+    :returns: proximities in ``[0, 1]``, ``[N, K]``
+    """
+    return np.exp(log_proximity(X, centers, W))
+
+
+@dataclass(frozen=True, eq=False)
+class Partition:
+    """The centres and sizes of the local models; immutable (read-only copies of the arrays given).
+
+    :param centers: model centres, the running means of their inputs, ``[K, d]``
+    :param counts: number of inputs assigned to each model, ``[K]``
+    """
+
+    centers: np.ndarray
+    counts: np.ndarray
+
+    def __post_init__(self):
+        centers = np.array(self.centers, dtype=float)
+        counts = np.array(self.counts, dtype=np.int64)
+        if centers.ndim != 2:
+            raise ValueError(f"centers must be [K, d], got shape {centers.shape}")
+        if not np.all(np.isfinite(centers)):
+            raise ValueError("centers must be finite")
+        if counts.shape != (centers.shape[0],):
+            raise ValueError(f"counts must have shape ({centers.shape[0]},), got {counts.shape}")
+        if np.any(counts < 1):
+            raise ValueError("counts must be positive: every model holds at least one input")
+        centers.flags.writeable = False
+        counts.flags.writeable = False
+        object.__setattr__(self, "centers", centers)
+        object.__setattr__(self, "counts", counts)
+
+    @classmethod
+    def empty(cls, input_dim):
+        """A partition with no models yet.
+
+        :param input_dim: dimension ``d`` of the inputs
+        """
+        if int(input_dim) != input_dim or input_dim < 1:
+            raise ValueError(f"input_dim must be a positive integer, got {input_dim!r}")
+        return cls(np.empty((0, int(input_dim))), np.empty(0, dtype=np.int64))
+
+    @property
+    def num_models(self):
+        """Number of local models ``K``."""
+        return self.centers.shape[0]
+
+    @property
+    def input_dim(self):
+        """Dimension ``d`` of the inputs."""
+        return self.centers.shape[1]
+
+    def assign(self, X, W, w_gen, *, max_models=None, on_cap="nearest"):
+        """Assign inputs to local models in order, opening models by the w_gen rule.
+
+        Each input joins the model of largest proximity (eq. (11)) if that proximity is at least
+        ``w_gen``, and otherwise opens a new model centred on it. After each addition the model's centre
+        is updated to the running mean of its inputs. ``w_gen = 0`` keeps a single model; ``w_gen = 1``
+        opens a model for nearly every input. ``self`` is left unchanged, so a caller can discard the
+        result if training on it fails.
+
+        :param X: inputs in arrival order, ``[N, d]``
+        :param W: the diagonal of the metric ``W``, ``[d]``
+        :param w_gen: threshold in ``[0, 1]`` on the proximity to the nearest model
+        :param max_models: cap on the number of models, ``None`` for no cap
+        :param on_cap: what to do with an input that would open a model once the cap is reached:
+            ``"nearest"`` (default) assigns it to the nearest model; ``"drop"`` leaves it unassigned
+            (label ``-1``) as the published SOLAR-GP code does, and logs a warning with the count
+        :returns: ``(labels, partition)``: the model index of each input (``-1`` if dropped), ``[N]``,
+            and the new partition
+        """
+        X = _check_inputs(X, "X", input_dim=self.input_dim)
+        log_w_gen = _check_threshold(w_gen)
+        W = _check_metric(W, self.input_dim)
+        cap = _check_cap(max_models, on_cap)
+
+        num_old, num = self.num_models, X.shape[0]
+        centers = np.concatenate([self.centers, np.zeros_like(X)])
+        counts = np.concatenate([self.counts, np.zeros(num, dtype=np.int64)])
+        labels = np.empty(num, dtype=np.intp)
+        k_used = num_old
+        for i, x in enumerate(X):
+            k = self._choose(x, centers[:k_used], W, log_w_gen, k_used >= cap, on_cap)
+            if k == k_used:
+                k_used += 1
+            labels[i] = k
+            if k >= 0:
+                counts[k] += 1
+                centers[k] += (x - centers[k]) / counts[k]
+
+        num_dropped = int(np.count_nonzero(labels < 0))
+        if num_dropped:
+            logger.warning(
+                "dropped %d of %d inputs: the cap of %d local models is reached (on_cap='drop')",
+                num_dropped, num, max_models,
+            )
+        return labels, Partition(centers[:k_used], counts[:k_used])
+
+    @staticmethod
+    def _choose(x, centers, W, log_w_gen, capped, on_cap):
+        """Index of the model ``x`` joins: an existing one, ``len(centers)`` for a new one, -1 to drop."""
+        if centers.shape[0] == 0:
+            return 0
+        diff = centers - x
+        log_w = -0.5 * (diff * diff) @ W  # [K]
+        nearest = int(np.argmax(log_w))
+        if log_w[nearest] >= log_w_gen:
+            return nearest
+        if not capped:
+            return centers.shape[0]
+        return nearest if on_cap == "nearest" else -1
+
+
+def _check_inputs(X, name, *, input_dim=None):
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array [N, d], got shape {X.shape}")
+    if input_dim is not None and X.shape[1] != input_dim:
+        raise ValueError(f"{name} must have {input_dim} columns, got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return X
+
+
+def _check_metric(W, input_dim):
+    W = np.asarray(W, dtype=float)
+    if W.shape != (input_dim,):
+        raise ValueError(f"W must be the diagonal of the metric, shape ({input_dim},), got {W.shape}")
+    if not np.all(np.isfinite(W)) or np.any(W <= 0):
+        raise ValueError("W must be finite and positive (W = 1 / lengthscale**2)")
+    return W
+
+
+def _check_threshold(w_gen):
+    if not 0.0 <= w_gen <= 1.0:
+        raise ValueError(f"w_gen must be in [0, 1], got {w_gen!r}")
+    with np.errstate(divide="ignore"):
+        return np.log(float(w_gen))
+
+
+def _check_cap(max_models, on_cap):
+    if on_cap not in CAP_POLICIES:
+        raise ValueError(f"on_cap must be one of {CAP_POLICIES}, got {on_cap!r}")
+    if max_models is None:
+        return np.inf
+    if isinstance(max_models, bool) or int(max_models) != max_models or max_models < 1:
+        raise ValueError(f"max_models must be a positive integer or None, got {max_models!r}")
+    return int(max_models)

@@ -1,0 +1,362 @@
+"""``PredictorSnapshot``: a frozen predictor over all local models at once, in batched numpy.
+
+The trainer side builds a snapshot from its K local sparse GPs after each update; the predictor side
+calls ``snapshot.predict`` at control rate. A snapshot holds only what prediction needs (centres, the
+metric ``W``, inducing inputs, Woodbury vectors and matrices, kernel and noise hyperparameters), as
+read-only numpy arrays, so it can be handed to another thread or process atomically.
+
+For each local model k with inducing inputs ``Z_k`` the predictive moments at ``x`` are those of GPy's
+``Posterior``::
+
+    mu_k(x) = K(x, Z_k) woodbury_vector_k
+    v_k(x)  = max(k(x, x) - K(x, Z_k) woodbury_inv_k K(Z_k, x), VARIANCE_FLOOR) + noise_k
+
+which are then weighted by a rule of :mod:`solar_gp.local.mixture` and combined.
+"""
+
+import threading
+
+import GPy
+import numpy as np
+
+from solar_gp.local.mixture import VARIANCE_FLOOR, _moments, _weights, check_rule
+from solar_gp.local.partition import _check_inputs, _check_metric
+
+_BLOCK_SIZE = 2**16
+"""Queries are evaluated in blocks of about this many kernel values, so intermediates stay in cache."""
+
+_STATE = (
+    "_centers", "_W", "_num_inducing", "_Z", "_woodbury_vector", "_woodbury_inv", "_noise_variance",
+    "_kern_variance", "_lengthscale", "_kernels", "_weighting", "_top_k",
+)
+"""The pickled attributes."""
+
+_DERIVED = ("_G", "_offset", "_HT", "_Kxx_noise", "_floor_noise", "_scratch")
+"""Attributes rebuilt from the state: precomputed arrays and the per-thread scratch space."""
+
+
+class PredictorSnapshot:
+    """Immutable local-model predictor evaluating all K sparse GPs with batched numpy.
+
+    Models of different sizes ``M_k`` are padded to ``M = max M_k`` with zero Woodbury entries and zero
+    kernel values, so they contribute nothing. When every kernel is a ``GPy.kern.RBF`` (ARD or not, on
+    all input dimensions) the snapshot holds numpy arrays only. For any other kernel it keeps copies of
+    the GPy kernels and calls them to evaluate ``K(x, Z_k)``: such a snapshot is still immutable and
+    picklable but not numpy-only (see :attr:`numpy_only`), and slower.
+
+    ``predict`` on a single query uses per-thread scratch buffers, so one numpy-only snapshot can serve
+    several threads; the buffers are not part of the pickled state. GPy kernels cache their results and
+    are not thread-safe, so a snapshot that is not numpy-only should be used from one thread at a time.
+
+    :param centers: model centres, ``[K, d]``
+    :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
+    :param Z: inducing inputs of each model, K arrays ``[M_k, d]``
+    :param woodbury_vector: K arrays ``[M_k, R]``
+    :param woodbury_inv: K arrays ``[M_k, M_k]``
+    :param noise_variance: Gaussian likelihood variance of each model, ``[K]``
+    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
+    :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
+    :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+    """
+
+    __slots__ = _STATE + _DERIVED
+
+    def __init__(self, centers, W, Z, woodbury_vector, woodbury_inv, noise_variance, kernels, *,
+                 weighting="paper", top_k=None):
+        top_k = check_rule(weighting, top_k)
+        centers = _check_inputs(centers, "centers")
+        num_models, input_dim = centers.shape
+        W = _check_metric(W, input_dim)
+        Z, woodbury_vector, woodbury_inv = _check_posteriors(Z, woodbury_vector, woodbury_inv, centers)
+        noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
+        if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
+            raise ValueError(f"noise_variance must be {num_models} positive numbers")
+        kernels = list(kernels)
+        if len(kernels) != num_models:
+            raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
+
+        state = {
+            "_centers": centers.copy(),
+            "_W": W.copy(),
+            "_num_inducing": np.array([z.shape[0] for z in Z]),
+            "_Z": _pad(Z, (input_dim,)),
+            "_woodbury_vector": _pad(woodbury_vector, (woodbury_vector[0].shape[1],)),
+            "_woodbury_inv": _pad(woodbury_inv, (None,)),
+            "_noise_variance": noise_variance,
+            "_kern_variance": None,
+            "_lengthscale": None,
+            "_kernels": None,
+            "_weighting": weighting,
+            "_top_k": top_k,
+        }
+        if all(_is_plain_rbf(k, input_dim) for k in kernels):
+            state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
+            state["_lengthscale"] = np.stack(
+                [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
+            )
+        else:
+            state["_kernels"] = tuple(k.copy() for k in kernels)
+        self.__setstate__(state)
+
+    @classmethod
+    def from_models(cls, models, centers, W, *, weighting="paper", top_k=None):
+        """Snapshot of K GPy sparse GP models with Gaussian likelihoods.
+
+        :param models: K models exposing ``Z``, ``kern``, ``likelihood`` and a ``posterior`` with
+            ``woodbury_vector`` ``[M_k, R]`` and ``woodbury_inv`` ``[M_k, M_k]`` (e.g.
+            ``GPy.models.SparseGPRegression`` or ``OSGPR``), without normalizer or mean function
+        :param centers: model centres, ``[K, d]``
+        :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
+        :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
+        :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+        """
+        models = list(models)
+        for m in models:
+            _check_model(m)
+        return cls(
+            centers, W,
+            Z=[m.Z for m in models],
+            woodbury_vector=[m.posterior.woodbury_vector for m in models],
+            woodbury_inv=[m.posterior.woodbury_inv for m in models],
+            noise_variance=[m.likelihood.variance.item() for m in models],
+            kernels=[m.kern for m in models],
+            weighting=weighting, top_k=top_k,
+        )
+
+    def predict(self, X):
+        """Mixture prediction at the queries.
+
+        :param X: queries, ``[N, d]``
+        :returns: ``(mean, var)``, each ``[N, R]``; ``var`` includes the noise variance
+        """
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self._centers.shape[1]:
+            raise ValueError(f"X must be [N, {self._centers.shape[1]}], got shape {X.shape}")
+        if not np.isfinite(X).all():
+            raise ValueError("X contains NaN or infinite values")
+        if X.shape[0] == 1 and self._kernels is None:
+            return self._mixture(*self._local_predictions_one(X[0]))
+        mean, var = np.empty((X.shape[0], self.output_dim)), np.empty((X.shape[0], self.output_dim))
+        step = max(1, _BLOCK_SIZE // (self._Z.shape[0] * (self._Z.shape[1] + 1)))
+        for start in range(0, X.shape[0], step):
+            block = slice(start, start + step)
+            mean[block], var[block] = self._mixture(*self._local_predictions(X[block]))
+        return mean, var
+
+    def _mixture(self, log_w, means, var):
+        """Weights and mixture moments from ``_local_predictions``; ``(mean, var)``, each ``[N, R]``."""
+        p = _weights(log_w, var, self._weighting, self._top_k)  # [N, K]
+        return _moments(p, means, var[:, :, None])
+
+    def _local_predictions(self, X):
+        """``log w`` ``[N, K]``, local means ``[N, K, R]`` and variances ``[N, K]`` at ``X`` ``[N, d]``."""
+        num_models, num_outputs = self._centers.shape[0], self._woodbury_vector.shape[2]
+        L = self._G @ np.concatenate([X.T, X.T * X.T])  # [K + K M, N]
+        L += self._offset[:, None]
+        if self._kernels is None:
+            Kx = np.exp(L[num_models:]).reshape(self._Z.shape[:2] + X.shape[:1])  # [K, M, N]
+            Kxx = self._kern_variance[:, None]  # [K, 1]
+        else:
+            Kx, Kxx = self._kernel_values(X)
+        out = self._HT @ Kx  # [K, R + M, N]
+        var = np.maximum(Kxx - np.vecdot(out[:, num_outputs:], Kx, axis=1), VARIANCE_FLOOR)  # [K, N]
+        var += self._noise_variance[:, None]
+        return L[:num_models].T, out[:, :num_outputs].transpose(2, 0, 1), var.T
+
+    def _local_predictions_one(self, x):
+        """``_local_predictions`` for one query ``x`` ``[d]`` (RBF kernels), in scratch buffers.
+
+        The same algebra with every intermediate written into preallocated per-thread arrays; the
+        returned arrays are views of those buffers, valid until the next call from this thread.
+        """
+        b = getattr(self._scratch, "buffers", None)
+        if b is None:
+            b = self._scratch.buffers = _SingleQueryBuffers(self)
+        b.u[: x.shape[0]] = x
+        np.multiply(x, x, out=b.u_sq)
+        np.dot(self._G, b.u, out=b.L)
+        b.L += self._offset
+        np.exp(b.Kx, out=b.Kx)  # from log K(Z_k, x) to K(Z_k, x), [K, M]
+        np.matmul(self._HT, b.Kx_col, out=b.out)  # [K, R + M, 1]
+        np.vecdot(b.WiKx, b.Kx, out=b.var)
+        np.subtract(self._Kxx_noise, b.var, out=b.var)
+        np.maximum(b.var, self._floor_noise, out=b.var)
+        return b.log_w, b.means, b.var_row
+
+    def _kernel_values(self, X):
+        """``K(Z_k, X)`` ``[K, M, N]`` (zero on padding) and ``k(x, x)`` ``[K, N]`` from GPy kernels."""
+        Kx = np.zeros((self._Z.shape[0], self._Z.shape[1], X.shape[0]))
+        for k, (kern, m) in enumerate(zip(self._kernels, self._num_inducing)):
+            Kx[k, :m] = kern.K(self._Z[k, :m], X)
+        return Kx, np.stack([kern.Kdiag(X) for kern in self._kernels])
+
+    @property
+    def centers(self):
+        """Model centres, ``[K, d]``."""
+        return self._centers
+
+    @property
+    def W(self):
+        """The diagonal of the metric ``W`` of eq. (11), ``[d]``."""
+        return self._W
+
+    @property
+    def num_models(self):
+        """Number of local models ``K``."""
+        return self._centers.shape[0]
+
+    @property
+    def input_dim(self):
+        """Input dimension ``d``."""
+        return self._centers.shape[1]
+
+    @property
+    def output_dim(self):
+        """Output dimension ``R``."""
+        return self._woodbury_vector.shape[2]
+
+    @property
+    def num_inducing(self):
+        """Number of inducing inputs ``M_k`` of each model, ``[K]``."""
+        return self._num_inducing
+
+    @property
+    def weighting(self):
+        """The weighting rule."""
+        return self._weighting
+
+    @property
+    def top_k(self):
+        """The number of models the weighting rule combines, or ``None``."""
+        return self._top_k
+
+    @property
+    def numpy_only(self):
+        """Whether prediction runs on numpy arrays only (all kernels RBF)."""
+        return self._kernels is None
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"{type(self).__name__} is immutable")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"{type(self).__name__} is immutable")
+
+    def __getstate__(self):
+        return {name: getattr(self, name) for name in _STATE}
+
+    def __setstate__(self, state):
+        for name in _STATE:
+            value = state[name]
+            if isinstance(value, np.ndarray):
+                value = np.array(value)
+                value.flags.writeable = False
+            object.__setattr__(self, name, value)
+        for name, value in self._derive().items():
+            object.__setattr__(self, name, value)
+
+    def _derive(self):
+        """Arrays precomputed from the state for ``predict``; rebuilt after unpickling.
+
+        ``_G`` and ``_offset`` give, for ``u = [x, x**2]``, ``log w_k`` (eq. (11)) as rows ``0..K-1`` of
+        ``G u + offset`` and, for RBF kernels, ``log k(x, z_km)`` as the following ``K M`` rows.
+        ``_HT`` stacks ``[woodbury_vector, woodbury_inv]`` transposed, ``[K, R + M, M]``.
+        """
+        centers, W, Z = self._centers, self._W, self._Z
+        # eq. (11): log w_k = (W c_k)' x - 1/2 W' x**2 - 1/2 c_k' W c_k
+        rows = [np.hstack([centers * W, np.broadcast_to(-0.5 * W, centers.shape)])]
+        offsets = [-0.5 * (centers * centers) @ W]
+        if self._kernels is None:
+            # RBF: log k(x, z) = log s2 + (z / l**2)' x - 1/2 (1 / l**2)' x**2 - 1/2 z' (z / l**2)
+            inv_l2 = np.broadcast_to(self._lengthscale[:, None, :] ** -2.0, Z.shape)  # [K, M, d]
+            rows.append(np.concatenate([Z * inv_l2, -0.5 * inv_l2], axis=2).reshape(-1, 2 * Z.shape[2]))
+            log_k = np.log(self._kern_variance)[:, None] - 0.5 * np.sum(Z * Z * inv_l2, axis=2)  # [K, M]
+            log_k[np.arange(Z.shape[1]) >= self._num_inducing[:, None]] = -np.inf  # padding: k = 0
+            offsets.append(log_k.reshape(-1))
+        derived = {
+            "_G": np.concatenate(rows),
+            "_offset": np.concatenate(offsets),
+            "_HT": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2).transpose(0, 2, 1).copy(),
+            "_Kxx_noise": None if self._kernels is not None else self._kern_variance + self._noise_variance,
+            "_floor_noise": VARIANCE_FLOOR + self._noise_variance,
+        }
+        for value in derived.values():
+            if value is not None:
+                value.flags.writeable = False
+        derived["_scratch"] = threading.local()
+        return derived
+
+
+class _SingleQueryBuffers:
+    """Scratch arrays for a single-query prediction, and the views of them that the algebra uses."""
+
+    __slots__ = ("Kx", "Kx_col", "L", "WiKx", "log_w", "means", "out", "u", "u_sq", "var", "var_row")
+
+    def __init__(self, snapshot):
+        num_models, size, input_dim = snapshot._Z.shape
+        num_outputs = snapshot._woodbury_vector.shape[2]
+        self.u = np.empty(2 * input_dim)  # [x, x**2]
+        self.u_sq = self.u[input_dim:]
+        self.L = np.empty(num_models * (1 + size))  # G u + offset
+        self.log_w = self.L[None, :num_models]  # [1, K]
+        self.Kx = self.L[num_models:].reshape(num_models, size)  # [K, M]
+        self.Kx_col = self.Kx[:, :, None]  # [K, M, 1]
+        self.out = np.empty((num_models, num_outputs + size, 1))
+        self.WiKx = self.out[:, num_outputs:, 0]  # [K, M]
+        self.means = self.out[None, :, :num_outputs, 0]  # [1, K, R]
+        self.var = np.empty(num_models)
+        self.var_row = self.var[None]  # [1, K]
+
+
+def _check_model(m):
+    """Reject models whose ``predict`` is not the plain Woodbury form with Gaussian noise."""
+    if not isinstance(m.likelihood, GPy.likelihoods.Gaussian) or m.likelihood.variance.size != 1:
+        raise ValueError("models must have a GPy Gaussian likelihood with a single noise variance")
+    if getattr(m, "normalizer", None) is not None:
+        raise ValueError("models with an output normalizer are not supported")
+    if getattr(m, "mean_function", None) is not None:
+        raise ValueError("models with a mean function are not supported")
+
+
+def _check_posteriors(Z, woodbury_vector, woodbury_inv, centers):
+    """Validate the per-model posterior arrays; return them as lists of float arrays."""
+    num_models, input_dim = centers.shape
+    Z = [np.asarray(z, dtype=float) for z in Z]
+    woodbury_vector = [np.asarray(v, dtype=float) for v in woodbury_vector]
+    woodbury_inv = [np.asarray(a, dtype=float) for a in woodbury_inv]
+    if num_models == 0:
+        raise ValueError("a snapshot needs at least one model")
+    if not len(Z) == len(woodbury_vector) == len(woodbury_inv) == num_models:
+        raise ValueError(f"Z, woodbury_vector and woodbury_inv must hold one array per centre ({num_models})")
+    num_outputs = woodbury_vector[0].shape[-1]
+    for k, (z, v, a) in enumerate(zip(Z, woodbury_vector, woodbury_inv)):
+        m = z.shape[0]
+        if z.shape != (m, input_dim) or m == 0:
+            raise ValueError(f"Z[{k}] must be [M, {input_dim}] with M >= 1, got shape {z.shape}")
+        if v.shape != (m, num_outputs):
+            raise ValueError(f"woodbury_vector[{k}] must be [{m}, {num_outputs}], got shape {v.shape}")
+        if a.shape != (m, m):
+            raise ValueError(f"woodbury_inv[{k}] must be [{m}, {m}], got shape {a.shape}")
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+            raise ValueError(f"the posterior arrays of model {k} must be finite")
+    return Z, woodbury_vector, woodbury_inv
+
+
+def _is_plain_rbf(kern, input_dim):
+    """Whether ``kern`` is exactly ``GPy.kern.RBF`` acting on all ``input_dim`` inputs."""
+    return (
+        type(kern) is GPy.kern.RBF
+        and kern.input_dim == input_dim
+        and np.array_equal(kern.active_dims, np.arange(input_dim))
+    )
+
+
+def _pad(arrays, trailing):
+    """Stack K arrays ``[M_k, *trailing]`` into ``[K, M, *trailing]`` with zeros, ``M = max M_k``.
+
+    A ``None`` in ``trailing`` is an axis of size ``M_k`` too (as in ``woodbury_inv``).
+    """
+    size = max(a.shape[0] for a in arrays)
+    out = np.zeros((len(arrays), size, *(size if t is None else t for t in trailing)))
+    for k, a in enumerate(arrays):
+        out[(k, *(slice(0, n) for n in a.shape))] = a
+    return out
