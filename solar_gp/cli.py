@@ -6,9 +6,29 @@ import argparse
 import logging
 import sys
 
+from .experiment.config import load_config
+from .experiment.runner import TeleopConfig, run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 
-DEFAULT_COMMAND = "demo"
+DEFAULT_COMMAND = "run"
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened."""
+    config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
+    seeds = args.seeds or config.seeds[:1]
+    print(f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
+          f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}")
+    for seed in seeds:
+        result = run_case(config, seed)
+        summary = result.summary()
+        passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
+        print(f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
+              f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
+              f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us")
+    if config.paper.rmse is not None:
+        print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
+    return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -36,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress (INFO)")
     commands = parser.add_subparsers(dest="command")
+    run = commands.add_parser("run", help="one teleoperation case (default: the built-in planar pentagon)")
+    run.add_argument("--config", help="a case YAML, e.g. configs/table1/star.yaml")
+    run.add_argument("--seeds", nargs="+", type=int, help="seeds (default: the config's first)")
+    run.set_defaults(run=_run)
     demo = commands.add_parser("demo", help="growing-sine demo: what SolarGP learns from a stream")
     defaults = GrowingSineConfig()
     demo.add_argument("--batches", type=int, default=defaults.num_batches)

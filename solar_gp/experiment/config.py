@@ -79,6 +79,10 @@ def _coerce(hint, value, where: str):
         if item is None and len(args) != len(value):
             raise ValueError(f"{where} must have {len(args)} entries, got {len(value)}")
         return tuple(_coerce(item or args[i], v, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ValueError(f"{where} must be a mapping, got {value!r}")
+        return dict(value)
     if origin is typing.Literal:
         if value not in typing.get_args(hint):
             raise ValueError(f"{where} must be one of {typing.get_args(hint)}, got {value!r}")

@@ -42,3 +42,28 @@ def _save(fig, path: str | Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_teleop_paths(results: dict, path: str | Path) -> Path:
+    """Fig. 4: per case, the commanded path and the traced one in the frozen pass, inducing inputs per model.
+
+    :param results: case name -> :class:`~solar_gp.teleop.TeleopResult` (2-D or 3-D workspaces).
+    :param path: where to write the PNG.
+    """
+    fig = plt.figure(figsize=(4 * len(results), 4))
+    for i, (name, result) in enumerate(results.items()):
+        last = result.pass_index == result.pass_index.max()
+        targets, reached = result.targets[last], result.reached[last]
+        three_d = targets.shape[1] == 3
+        axis = fig.add_subplot(1, len(results), i + 1, projection="3d" if three_d else None)
+        axis.plot(*targets.T, "b-", linewidth=1.2, label="commanded")
+        axis.plot(*reached.T, "-", color="tab:orange", linewidth=1.0, label="traced (frozen pass)")
+        colours = plt.cm.tab10(np.arange(len(result.inducing_inputs)) % 10)
+        for colour, Z in zip(colours, result.inducing_inputs):
+            axis.plot(*Z.T, "o", color=colour, markersize=3)
+        axis.set_title(f"{name}: RMSE {result.pass_rmse[-1] * 1000:.1f} mm, {len(result.inducing_inputs)} models",
+                       fontsize=9)
+        if not three_d:
+            axis.set_aspect("equal")
+        axis.legend(fontsize=7, loc="upper right")
+    return _save(fig, path)

@@ -8,7 +8,8 @@ naming the matrix rather than returning garbage or escalating the jitter silentl
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+import functools
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import scipy.linalg
@@ -62,6 +63,17 @@ def single_threaded_blas() -> contextlib.AbstractContextManager:
     if _blas_controller is None:
         _blas_controller = threadpoolctl.ThreadpoolController()
     return _blas_controller.limit(limits=1)
+
+
+def single_threaded(function: Callable) -> Callable:
+    """Decorator: run ``function`` inside :func:`single_threaded_blas`."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        with single_threaded_blas():
+            return function(*args, **kwargs)
+
+    return wrapper
 
 
 def add_jitter(K: np.ndarray) -> np.ndarray:

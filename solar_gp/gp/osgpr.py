@@ -7,7 +7,7 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .linalg import single_threaded_blas
+from .linalg import single_threaded
 from .inference import StreamingVFE
 from .streaming import StreamingPrior
 
@@ -83,11 +83,11 @@ class OSGPR(SparseGP):
         self.kern.gradient = kern_gradient
         self.Z.gradient = sum(self.kern.gradients_X(dL_dK, Z, X2) for dL_dK, X2 in z_blocks)
 
+    @single_threaded
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
         """GPy's ``optimize`` (L-BFGS-B by default), with BLAS on one thread (see ``single_threaded_blas``)."""
-        with single_threaded_blas():
-            return super().optimize(optimizer=optimizer, start=start, messages=messages, max_iters=max_iters,
-                                    **kwargs)
+        return super().optimize(optimizer=optimizer, start=start, messages=messages, max_iters=max_iters,
+                                **kwargs)
 
     @property
     def num_old_inducing(self) -> int:

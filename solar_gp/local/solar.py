@@ -15,6 +15,7 @@ import GPy
 import numpy as np
 
 from ..gp import OSGPR
+from ..gp.linalg import single_threaded
 from ..validation import as_matrix, matching_rows
 from .mixture import check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
@@ -107,6 +108,7 @@ class SolarGP:
 
     # ------------------------------------------------------------------ learning
 
+    @single_threaded
     def initialize(self, X, Y) -> None:
         """Train the first sparse GP on the initial pairs (§III-1): it seeds the base and first local model.
 
@@ -131,6 +133,7 @@ class SolarGP:
         logger.info("initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing,
                     self.base_inducing)
 
+    @single_threaded
     def update(self, X, Y) -> None:
         """Learn a batch of new pairs (§III-2, §III-3).
 
