@@ -156,22 +156,23 @@ class SolarGP:
         local = list(state.local)
         for k in np.unique(labels[labels >= 0]):
             Xk, Yk = X[labels == k], Y[labels == k]
-            local[k:k + 1] = [self._trained_local(local[k] if k < len(local) else None, base, Xk, Yk, k)]
+            if k < len(state.local):
+                local[k] = self._optimized(local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk,
+                                                                                        self.num_inducing)))
+            else:
+                local.append(self._new_local(base, Xk, Yk, k))
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
         self._state = _State(base=base, local=tuple(local), partition=partition,
                              num_dropped=state.num_dropped + int(np.sum(labels < 0)))
 
-    def _trained_local(self, previous: OSGPR | None, base: OSGPR, X, Y, k: int) -> OSGPR:
-        """Local model k after learning (X, Y): from its previous state, or a new one from the base model."""
-        if previous is not None:
-            return self._optimized(previous.update(X, Y, Z=self._next_inducing(previous, X, self.num_inducing)))
+    def _new_local(self, base: OSGPR, X, Y, k: int) -> OSGPR:
+        """A new local model k for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3)."""
         Z = self._subset(X, self.num_inducing)
         if self.new_model_seeding == "posterior":
-            nearest = np.argsort(np.sum((base.Z.values - X.mean(axis=0)) ** 2, axis=1))
-            Z = np.vstack([Z, base.Z.values[nearest[: self.num_inducing - Z.shape[0]]]])
-            model = base.update(X, Y, Z=Z)
+            closest = np.argsort(np.sum((base.Z.values - X.mean(axis=0)) ** 2, axis=1))
+            model = base.update(X, Y, Z=np.vstack([Z, base.Z.values[closest[: self.num_inducing - Z.shape[0]]]]))
         else:
             model = OSGPR(X, Y, base.kern.copy(), Z, likelihood=base.likelihood.copy())
         model.name = f"local_{k}"
