@@ -31,6 +31,7 @@ import numpy as np
 
 from solar_gp.gp import linalg
 from solar_gp.gp.osgpr import OSGPR
+from solar_gp.gp.training import train
 from solar_gp.validation import as_matrix, matching_rows
 
 logger = logging.getLogger(__name__)
@@ -54,12 +55,6 @@ def _check_positive_int(name: str, value, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
-
-
-def _optimize(model: GPy.core.Model, max_iters: int) -> None:
-    """Optimise the model's hyperparameters for at most ``max_iters`` iterations (none at 0)."""
-    if max_iters > 0:
-        model.optimize(max_iters=max_iters)
 
 
 def _random_rows(X: np.ndarray, num_rows: int, rng: np.random.Generator) -> np.ndarray:
@@ -217,16 +212,16 @@ class StreamingSparseGP(_SingleModel):
     def _first_state(self, X, Y, kernel, rng):
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
         model = OSGPR(X, Y, kernel, _random_rows(X, self.num_inducing, rng), likelihood=likelihood)
-        _optimize(model, self.max_iters)
+        train(model, self.max_iters)
         return model
 
     def _next_state(self, X, Y, rng):
         model = self._state.update(X, Y, Z=self._next_inducing(np.array(self._state.Z), X, rng))
-        _optimize(model, self.max_iters)
+        train(model, self.max_iters)
         return model
 
     def _next_inducing(self, Z: np.ndarray, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Z: [M, d] topped up to num_inducing rows from X, then a fraction of its old rows replaced from X."""
+        """Z: [M, d] topped up to num_inducing rows from X, then a fraction of its old rows replaced."""
         fresh = X[rng.permutation(X.shape[0])]
         num_old = Z.shape[0]
         num_top_up = min(self.num_inducing - num_old, fresh.shape[0])
@@ -272,7 +267,7 @@ class BatchSGPR(_SingleModel):
         Z = _random_rows(X, self.num_inducing, rng)
         model = GPy.models.SparseGPRegression(X, Y, kernel=kernel, Z=Z)
         model.likelihood.variance = self.noise_variance
-        _optimize(model, self.max_iters)
+        train(model, self.max_iters)
         return model
 
     def _next_state(self, X, Y, rng):
@@ -323,7 +318,7 @@ class ExactGP(_SingleModel):
         model = GPy.models.GPRegression(
             X[-self.max_points :], Y[-self.max_points :], kernel=kernel, noise_var=noise_variance
         )
-        _optimize(model, self.max_iters)
+        train(model, self.max_iters)
         return model
 
 
@@ -450,7 +445,7 @@ class LocalGPR(_StreamingRegressor):
         """Kernel and noise variance optimised by an exact GP on a random subsample of (X, Y)."""
         rows = rng.permutation(X.shape[0])[: self.max_points_per_model]
         gp = GPy.models.GPRegression(X[rows], Y[rows], kernel=kernel, noise_var=noise_variance)
-        _optimize(gp, self.max_iters)
+        train(gp, self.max_iters)
         logger.debug("LocalGPR hyperparameters learned on %d pairs", rows.size)
         return gp.kern.copy(), gp.likelihood.variance.item()
 

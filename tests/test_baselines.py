@@ -7,6 +7,7 @@ import pytest
 
 from solar_gp.baselines import BatchSGPR, ExactGP, LocalGPR, NotInitializedError, StreamingSparseGP
 from solar_gp.gp.osgpr import OSGPR
+from solar_gp.gp.training import train
 from solar_gp.metrics import rmse
 
 BASELINES = {
@@ -214,13 +215,13 @@ def test_streaming_sparse_gp_optimises_each_link_as_osgpr_does():
     start.initialize(*first)
     noise = GPy.likelihoods.Gaussian(variance=start.noise_variance)
     chain = OSGPR(*first, GPy.kern.RBF(1, ARD=True), start.model.Z.values, likelihood=noise)
-    chain.optimize(max_iters=15)
+    train(chain, 15)
     model = StreamingSparseGP(10, max_iters=15, seed=3)
     model.initialize(*first)
     for batch in rest:
         model.update(*batch)
         chain = chain.update(*batch)
-        chain.optimize(max_iters=15)
+        train(chain, 15)
     np.testing.assert_allclose(model.model.param_array, chain.param_array, rtol=1e-8)
 
 

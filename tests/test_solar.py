@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from solar_gp import OSGPR, SolarGP
+from solar_gp.gp.training import train
 from solar_gp.local import solar as solar_module
 
 MAX_ITERS = 30
@@ -31,8 +32,14 @@ def grown(solar, num_batches, width=1.0, n=20):
 def state_of(solar):
     """Everything observable about a SolarGP's learned state, for before/after comparisons."""
     Xs = np.linspace(-1, 6, 15)[:, None]
-    return (solar.num_models, solar.centers.copy(), solar.pair_counts.copy(), solar.W.copy(),
-            *solar.predict(Xs), solar.base_model.param_array.copy())
+    return (
+        solar.num_models,
+        solar.centers.copy(),
+        solar.pair_counts.copy(),
+        solar.W.copy(),
+        *solar.predict(Xs),
+        solar.base_model.param_array.copy(),
+    )
 
 
 def assert_same_state(a, b):
@@ -42,6 +49,7 @@ def assert_same_state(a, b):
 
 
 # ---------------------------------------------------------------- partition semantics
+
 
 def test_near_pair_joins_and_far_pair_opens_a_model():
     solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
@@ -66,10 +74,10 @@ def test_centres_are_running_means_of_their_pairs():
 
 def test_metric_follows_the_base_models_lengthscales():
     solar = grown(SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0), 3)
-    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values ** 2)
+    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values**2)
     before = solar.W.copy()
     solar.update(*sine_batch(3.0, 4.0, seed=9))
-    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values ** 2)
+    np.testing.assert_allclose(solar.W, 1.0 / solar.base_model.kern.lengthscale.values**2)
     assert not np.allclose(before, solar.W)
 
 
@@ -80,13 +88,17 @@ def test_w_gen_zero_equals_one_osgpr_chain():
     solar.initialize(*batches[0])
     X0 = batches[0][0]
     Z0 = X0[np.random.default_rng(seed).choice(X0.shape[0], M, replace=False)]
-    chain = OSGPR(*batches[0], GPy.kern.RBF(1, ARD=True), Z0,
-                  likelihood=GPy.likelihoods.Gaussian(variance=solar.noise_variance))
-    chain.optimize(max_iters=MAX_ITERS)
+    chain = OSGPR(
+        *batches[0],
+        GPy.kern.RBF(1, ARD=True),
+        Z0,
+        likelihood=GPy.likelihoods.Gaussian(variance=solar.noise_variance),
+    )
+    train(chain, MAX_ITERS)
     for X, Y in batches[1:]:
         solar.update(X, Y)
         chain = chain.update(X, Y)
-        chain.optimize(max_iters=MAX_ITERS)
+        train(chain, MAX_ITERS)
     assert solar.num_models == 1
     Xs = np.linspace(-1, 7, 40)[:, None]
     mean, var = solar.predict(Xs)
@@ -96,8 +108,11 @@ def test_w_gen_zero_equals_one_osgpr_chain():
 
 
 def test_growing_domain_spawns_models_and_keeps_old_regions():
-    solar = grown(SolarGP(num_inducing=8, w_gen=0.5, weighting="precision", max_iters=MAX_ITERS, seed=0),
-                  num_batches=8, width=1.5)
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, weighting="precision", max_iters=MAX_ITERS, seed=0),
+        num_batches=8,
+        width=1.5,
+    )
     assert solar.num_models >= 3
     assert solar.pair_counts.sum() == 8 * 20
     Xs = np.linspace(0.0, 12.0, 200)[:, None]
@@ -117,8 +132,11 @@ def test_new_local_models_grow_their_inducing_inputs_to_m():
 
 @pytest.mark.parametrize("seeding", ["hyperparameters", "posterior"])
 def test_both_seeding_rules_open_working_models(seeding):
-    solar = grown(SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0),
-                  num_batches=4, width=1.5)
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0),
+        num_batches=4,
+        width=1.5,
+    )
     new = solar.local_models[-1]
     assert (new.prior is not None) == (seeding == "posterior")
     Xs = np.linspace(4.5, 6.0, 20)[:, None]
@@ -136,6 +154,7 @@ def test_inducing_refresh_mixes_in_new_pairs():
 
 # ---------------------------------------------------------------- the cap
 
+
 def test_cap_sends_pairs_to_the_nearest_model_by_default():
     solar = grown(SolarGP(num_inducing=6, w_gen=0.9, max_models=2, max_iters=MAX_ITERS, seed=0), 5)
     assert solar.num_models == 2 and solar.num_dropped == 0
@@ -144,8 +163,9 @@ def test_cap_sends_pairs_to_the_nearest_model_by_default():
 
 def test_cap_with_drop_counts_and_warns(caplog):
     with caplog.at_level(logging.WARNING):
-        solar = grown(SolarGP(num_inducing=6, w_gen=0.9, max_models=1, on_cap="drop", max_iters=MAX_ITERS,
-                              seed=0), 3)
+        solar = grown(
+            SolarGP(num_inducing=6, w_gen=0.9, max_models=1, on_cap="drop", max_iters=MAX_ITERS, seed=0), 3
+        )
     assert solar.num_models == 1 and solar.num_dropped > 0
     assert solar.pair_counts.sum() + solar.num_dropped == 60
     assert "dropped" in caplog.text
@@ -153,11 +173,15 @@ def test_cap_with_drop_counts_and_warns(caplog):
 
 # ---------------------------------------------------------------- prediction and snapshot
 
-@pytest.mark.parametrize("weighting, top_k", [("paper", None), ("nearest", None), ("top_k", 2),
-                                              ("inverse_variance", None), ("precision", None)])
+
+@pytest.mark.parametrize(
+    "weighting, top_k",
+    [("paper", None), ("nearest", None), ("top_k", 2), ("inverse_variance", None), ("precision", None)],
+)
 def test_snapshot_equals_predict(weighting, top_k):
-    solar = grown(SolarGP(num_inducing=6, w_gen=0.6, weighting=weighting, top_k=top_k, max_iters=MAX_ITERS,
-                          seed=0), 4)
+    solar = grown(
+        SolarGP(num_inducing=6, w_gen=0.6, weighting=weighting, top_k=top_k, max_iters=MAX_ITERS, seed=0), 4
+    )
     snapshot = pickle.loads(pickle.dumps(solar.snapshot()))
     for Xs in (np.array([[1.3]]), np.linspace(-2, 6, 1000)[:, None]):
         for ours, theirs in zip(snapshot.predict(Xs), solar.predict(Xs)):
@@ -172,13 +196,24 @@ def test_predict_shapes_and_positive_variance():
 
 # ---------------------------------------------------------------- bad input; nothing lost
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"num_inducing": 0}, "num_inducing"), ({"w_gen": 1.5}, "w_gen"), ({"weighting": "magic"}, "weighting"),
-    ({"weighting": "top_k"}, "top_k"), ({"max_models": 0}, "max_models"), ({"on_cap": "ignore"}, "on_cap"),
-    ({"new_model_seeding": "both"}, "new_model_seeding"), ({"inducing_refresh": -0.1}, "inducing_refresh"),
-    ({"noise_variance": 0.0}, "noise_variance"), ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
-    ({"base_inducing": 0}, "base_inducing"), ({"max_iters": -1}, "max_iters"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"num_inducing": 0}, "num_inducing"),
+        ({"w_gen": 1.5}, "w_gen"),
+        ({"weighting": "magic"}, "weighting"),
+        ({"weighting": "top_k"}, "top_k"),
+        ({"max_models": 0}, "max_models"),
+        ({"on_cap": "ignore"}, "on_cap"),
+        ({"new_model_seeding": "both"}, "new_model_seeding"),
+        ({"inducing_refresh": -0.1}, "inducing_refresh"),
+        ({"noise_variance": 0.0}, "noise_variance"),
+        ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
+        ({"base_inducing": 0}, "base_inducing"),
+        ({"max_iters": -1}, "max_iters"),
+    ],
+)
 def test_bad_settings_are_rejected(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SolarGP(**kwargs)
@@ -186,20 +221,27 @@ def test_bad_settings_are_rejected(kwargs, message):
 
 def test_use_before_initialize_is_a_clear_error():
     solar = SolarGP()
-    for call in (lambda: solar.update(np.zeros((1, 1)), np.zeros((1, 2))), lambda: solar.predict(np.zeros((1, 1))),
-                 solar.snapshot, lambda: solar.num_models):
+    for call in (
+        lambda: solar.update(np.zeros((1, 1)), np.zeros((1, 2))),
+        lambda: solar.predict(np.zeros((1, 1))),
+        solar.snapshot,
+        lambda: solar.num_models,
+    ):
         with pytest.raises(RuntimeError, match="initialize"):
             call()
 
 
-@pytest.mark.parametrize("X, Y, message", [
-    (np.zeros((3, 2)), np.zeros((3, 2)), "X must have 1 column"),
-    (np.zeros((3, 1)), np.zeros((3, 3)), "Y must have 2 column"),
-    (np.zeros((3, 1)), np.zeros((2, 2)), "same number of rows"),
-    (np.full((3, 1), np.nan), np.zeros((3, 2)), "X contains"),
-    (np.zeros((0, 1)), np.zeros((0, 2)), "X is empty"),
-    (np.zeros(3), np.zeros((3, 2)), "X must be a 2-D"),
-])
+@pytest.mark.parametrize(
+    "X, Y, message",
+    [
+        (np.zeros((3, 2)), np.zeros((3, 2)), "X must have 1 column"),
+        (np.zeros((3, 1)), np.zeros((3, 3)), "Y must have 2 column"),
+        (np.zeros((3, 1)), np.zeros((2, 2)), "same number of rows"),
+        (np.full((3, 1), np.nan), np.zeros((3, 2)), "X contains"),
+        (np.zeros((0, 1)), np.zeros((0, 2)), "X is empty"),
+        (np.zeros(3), np.zeros((3, 2)), "X must be a 2-D"),
+    ],
+)
 def test_bad_update_raises_and_changes_nothing(X, Y, message):
     solar = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 2)
     before = state_of(solar)

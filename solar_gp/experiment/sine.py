@@ -15,7 +15,7 @@ import GPy
 import numpy as np
 
 from ..gp import OSGPR
-from ..gp.linalg import single_threaded_blas
+from ..gp.training import train
 from ..local import SolarGP
 
 
@@ -67,8 +67,13 @@ def sine_batches(config: GrowingSineConfig) -> list[tuple[np.ndarray, np.ndarray
 def run_growing_sine(config: GrowingSineConfig = GrowingSineConfig()) -> GrowingSineResult:
     """Stream the growing sine into SolarGP, then fit the single-model comparators of equal total size."""
     batches = sine_batches(config)
-    solar = SolarGP(config.num_inducing, config.w_gen, weighting=config.weighting, max_iters=config.max_iters,
-                    seed=config.seed)
+    solar = SolarGP(
+        config.num_inducing,
+        config.w_gen,
+        weighting=config.weighting,
+        max_iters=config.max_iters,
+        seed=config.seed,
+    )
     start = time.perf_counter()
     solar.initialize(*batches[0])
     for X, Y in batches[1:]:
@@ -79,26 +84,33 @@ def run_growing_sine(config: GrowingSineConfig = GrowingSineConfig()) -> Growing
 
     X_all, Y_all = (np.vstack(parts) for parts in zip(*batches))
     start = time.perf_counter()
-    sgpr = GPy.models.SparseGPRegression(X_all, Y_all, kernel=GPy.kern.RBF(1, ARD=True),
-                                         Z=X_all[rng.choice(X_all.shape[0], total, replace=False)])
-    with single_threaded_blas():
-        sgpr.optimize(max_iters=config.max_iters * config.num_batches)
+    sgpr = GPy.models.SparseGPRegression(
+        X_all,
+        Y_all,
+        kernel=GPy.kern.RBF(1, ARD=True),
+        Z=X_all[rng.choice(X_all.shape[0], total, replace=False)],
+    )
+    train(sgpr, config.max_iters * config.num_batches)
     seconds["SGPR (batch)"] = time.perf_counter() - start
 
     start = time.perf_counter()
     X0, Y0 = batches[0]
-    chain = OSGPR(X0, Y0, GPy.kern.RBF(1, ARD=True), X0[rng.choice(X0.shape[0], min(total, X0.shape[0]),
-                                                                      replace=False)])
-    chain.optimize(max_iters=config.max_iters)
+    chain = OSGPR(
+        X0, Y0, GPy.kern.RBF(1, ARD=True), X0[rng.choice(X0.shape[0], min(total, X0.shape[0]), replace=False)]
+    )
+    train(chain, config.max_iters)
     for X, Y in batches[1:]:
         grow = X[: max(total - chain.Z.shape[0], 0)]
         chain = chain.update(X, Y, Z=np.vstack([chain.Z.values, grow]))
-        chain.optimize(max_iters=config.max_iters)
+        train(chain, config.max_iters)
     seconds["streaming SGP"] = time.perf_counter() - start
 
     X_test = np.linspace(0.0, config.num_batches * config.batch_width, 500)[:, None]
     truth = np.sin(X_test)
-    predictions = {"SOLAR-GP": solar.predict(X_test)[0], "SGPR (batch)": sgpr.predict(X_test)[0],
-                   "streaming SGP": chain.predict(X_test)[0]}
+    predictions = {
+        "SOLAR-GP": solar.predict(X_test)[0],
+        "SGPR (batch)": sgpr.predict(X_test)[0],
+        "streaming SGP": chain.predict(X_test)[0],
+    }
     rmse = {name: float(np.sqrt(np.mean((mean - truth) ** 2))) for name, mean in predictions.items()}
     return GrowingSineResult(config, X_all, Y_all, X_test, solar, sgpr, chain, rmse, seconds)

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..gp import OSGPR
 from ..gp.linalg import single_threaded
+from ..gp.training import train
 from ..validation import as_matrix, matching_rows
 from .mixture import check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
@@ -68,11 +69,23 @@ class SolarGP:
     :param seed: seed of the random choices of inducing inputs.
     """
 
-    def __init__(self, num_inducing: int = 25, w_gen: float = 0.8, *, kernel=None, weighting: str = "paper",
-                 top_k: int | None = None, max_models: int | None = None, on_cap: str = "nearest",
-                 base_inducing: int | None = None, new_model_seeding: str = "hyperparameters",
-                 inducing_refresh: float = 0.0, max_iters: int = 200, noise_variance: float = 1e-2,
-                 seed: int | None = None):
+    def __init__(
+        self,
+        num_inducing: int = 25,
+        w_gen: float = 0.8,
+        *,
+        kernel=None,
+        weighting: str = "paper",
+        top_k: int | None = None,
+        max_models: int | None = None,
+        on_cap: str = "nearest",
+        base_inducing: int | None = None,
+        new_model_seeding: str = "hyperparameters",
+        inducing_refresh: float = 0.0,
+        max_iters: int = 200,
+        noise_variance: float = 1e-2,
+        seed: int | None = None,
+    ):
         _check_count(num_inducing, "num_inducing")
         _check_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
         if not 0.0 <= w_gen <= 1.0:
@@ -122,16 +135,28 @@ class SolarGP:
         if kernel.input_dim != X.shape[1]:
             raise ValueError(f"kernel has input_dim {kernel.input_dim} but X has {X.shape[1]} columns")
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
-        first = self._optimized(OSGPR(X, Y, kernel, self._subset(X, self.num_inducing), likelihood=likelihood,
-                                      name="local_0"))
-        base = first.copy() if self.base_inducing == self.num_inducing else self._optimized(
-            OSGPR(X, Y, first.kern.copy(), self._subset(X, self.base_inducing),
-                  likelihood=first.likelihood.copy()))
+        first = self._optimized(
+            OSGPR(X, Y, kernel, self._subset(X, self.num_inducing), likelihood=likelihood, name="local_0")
+        )
+        base = (
+            first.copy()
+            if self.base_inducing == self.num_inducing
+            else self._optimized(
+                OSGPR(
+                    X,
+                    Y,
+                    first.kern.copy(),
+                    self._subset(X, self.base_inducing),
+                    likelihood=first.likelihood.copy(),
+                )
+            )
+        )
         base.name = "base"
         partition = Partition(centers=X.mean(axis=0, keepdims=True), counts=[X.shape[0]])
         self._state = _State(base=base, local=(first,), partition=partition, num_dropped=0)
-        logger.info("initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing,
-                    self.base_inducing)
+        logger.info(
+            "initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing, self.base_inducing
+        )
 
     @single_threaded
     def update(self, X, Y) -> None:
@@ -149,38 +174,46 @@ class SolarGP:
         X = as_matrix(X, "X", columns=self.input_dim)
         Y = as_matrix(Y, "Y", columns=self.output_dim)
         matching_rows(X, Y)
-        base = self._optimized(state.base.update(X, Y, Z=self._next_inducing(state.base, X,
-                                                                                self.base_inducing)))
-        labels, partition = state.partition.assign(X, _metric(base.kern), self.w_gen,
-                                                   max_models=self.max_models, on_cap=self.on_cap)
+        base = self._optimized(
+            state.base.update(X, Y, Z=self._next_inducing(state.base, X, self.base_inducing))
+        )
+        labels, partition = state.partition.assign(
+            X, _metric(base.kern), self.w_gen, max_models=self.max_models, on_cap=self.on_cap
+        )
         local = list(state.local)
         for k in np.unique(labels[labels >= 0]):
             Xk, Yk = X[labels == k], Y[labels == k]
             if k < len(state.local):
-                local[k] = self._optimized(local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk,
-                                                                                        self.num_inducing)))
+                local[k] = self._optimized(
+                    local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk, self.num_inducing))
+                )
             else:
                 local.append(self._new_local(base, Xk, Yk, k))
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
-        self._state = _State(base=base, local=tuple(local), partition=partition,
-                             num_dropped=state.num_dropped + int(np.sum(labels < 0)))
+        self._state = _State(
+            base=base,
+            local=tuple(local),
+            partition=partition,
+            num_dropped=state.num_dropped + int(np.sum(labels < 0)),
+        )
 
     def _new_local(self, base: OSGPR, X, Y, k: int) -> OSGPR:
         """A new local model k for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3)."""
         Z = self._subset(X, self.num_inducing)
         if self.new_model_seeding == "posterior":
             closest = np.argsort(np.sum((base.Z.values - X.mean(axis=0)) ** 2, axis=1))
-            model = base.update(X, Y, Z=np.vstack([Z, base.Z.values[closest[: self.num_inducing - Z.shape[0]]]]))
+            model = base.update(
+                X, Y, Z=np.vstack([Z, base.Z.values[closest[: self.num_inducing - Z.shape[0]]]])
+            )
         else:
             model = OSGPR(X, Y, base.kern.copy(), Z, likelihood=base.likelihood.copy())
         model.name = f"local_{k}"
         return self._optimized(model)
 
     def _optimized(self, model: OSGPR) -> OSGPR:
-        if self.max_iters > 0:
-            model.optimize(max_iters=self.max_iters)
+        train(model, self.max_iters)
         return model
 
     def _subset(self, X: np.ndarray, M: int) -> np.ndarray:
@@ -195,7 +228,9 @@ class SolarGP:
         Z = np.vstack([Z, X[order[:num_grow]]])
         num_refresh = min(int(round(self.inducing_refresh * Z.shape[0])), X.shape[0] - num_grow)
         if num_refresh:
-            Z[self._rng.choice(Z.shape[0], num_refresh, replace=False)] = X[order[num_grow:num_grow + num_refresh]]
+            Z[self._rng.choice(Z.shape[0], num_refresh, replace=False)] = X[
+                order[num_grow : num_grow + num_refresh]
+            ]
         return Z
 
     # ------------------------------------------------------------------ prediction
@@ -208,14 +243,16 @@ class SolarGP:
         """
         state = self._require_state()
         X = as_matrix(X, "X", columns=self.input_dim)
-        return mixture_predict(state.local, state.partition.centers, self.W, X, weighting=self.weighting,
-                               top_k=self.top_k)
+        return mixture_predict(
+            state.local, state.partition.centers, self.W, X, weighting=self.weighting, top_k=self.top_k
+        )
 
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
         state = self._require_state()
-        return PredictorSnapshot.from_models(state.local, state.partition.centers, self.W,
-                                             weighting=self.weighting, top_k=self.top_k)
+        return PredictorSnapshot.from_models(
+            state.local, state.partition.centers, self.W, weighting=self.weighting, top_k=self.top_k
+        )
 
     # ------------------------------------------------------------------ state
 
