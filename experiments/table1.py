@@ -23,14 +23,26 @@ CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
 
 
 def with_baselines(case: TeleopConfig) -> TeleopConfig:
-    """The case with the baselines of EXPERIMENTS.md, at the case's inducing count where they have one."""
+    """The case with the baselines of EXPERIMENTS.md, at the case's inducing count where they have one.
+
+    The streaming sparse GP and the SGPR refit run over every seed (they are the comparisons of the
+    targets); the exact GP and local GPR over the first seed only, to keep the reproduction short.
+    """
     M = case.model.params.get("num_inducing", 25)
-    return replace(case, baselines=(
-        ModelConfig("streaming_sgp", {"num_inducing": M}, label="streaming SGP"),
-        ModelConfig("batch_sgpr", {"num_inducing": M}, label="SGPR refit"),
-        ModelConfig("exact_gp", {"max_points": 400}, label="exact GP (400)"),
-        ModelConfig("local_gpr", {"w_gen": 0.5, "max_points_per_model": 100}, label="local GPR"),
-    ))
+    return replace(
+        case,
+        baselines=(
+            ModelConfig("streaming_sgp", {"num_inducing": M}, label="streaming SGP"),
+            ModelConfig("batch_sgpr", {"num_inducing": M}, label="SGPR refit"),
+            ModelConfig("exact_gp", {"max_points": 400}, label="exact GP (400)", seeds=case.seeds[:1]),
+            ModelConfig(
+                "local_gpr",
+                {"w_gen": 0.5, "max_points_per_model": 100},
+                label="local GPR",
+                seeds=case.seeds[:1],
+            ),
+        ),
+    )
 
 
 def cell(table, key, metric, scale=1.0, digits=4):
@@ -41,7 +53,9 @@ def cell(table, key, metric, scale=1.0, digits=4):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     parser.add_argument("--no-baselines", action="store_true")
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes (joblib)")
@@ -60,14 +74,18 @@ def main() -> None:
     table = summarize(records)
 
     print("Table I: RMSE [m] of the end-effector path, mean (std) over seeds")
-    print(f"{'case':9s} {'paper':>7s} {'first pass':>17s} {'last training':>17s} {'frozen':>17s} "
-          f"{'models p/ours':>14s} {'sup pts':>8s}")
+    print(
+        f"{'case':9s} {'paper':>7s} {'first pass':>17s} {'last training':>17s} {'frozen':>17s} "
+        f"{'models p/ours':>14s} {'sup pts':>8s}"
+    )
     for case in cases:
         key = (case.name, case.model.name)
         models = f"{case.paper.num_models}/{cell(table, key, 'num_models', digits=1)}"
-        print(f"{case.name:9s} {case.paper.rmse:7.4f} {cell(table, key, 'first_pass_rmse'):>17s} "
-              f"{cell(table, key, 'last_train_pass_rmse'):>17s} {cell(table, key, 'frozen_rmse'):>17s} "
-              f"{models:>14s} {case.model.params.get('num_inducing', '-'):>8}")
+        print(
+            f"{case.name:9s} {case.paper.rmse:7.4f} {cell(table, key, 'first_pass_rmse'):>17s} "
+            f"{cell(table, key, 'last_train_pass_rmse'):>17s} {cell(table, key, 'frozen_rmse'):>17s} "
+            f"{models:>14s} {case.model.params.get('num_inducing', '-'):>8}"
+        )
     if not args.no_baselines:
         print("\nFrozen-pass RMSE [m] and median update time [s], mean (std) over seeds")
         names = [case.model.name] + [b.name for b in cases[0].baselines]
@@ -76,7 +94,9 @@ def main() -> None:
             row = []
             for name in names:
                 key = (case.name, name)
-                row.append(f"{cell(table, key, 'frozen_rmse')} {cell(table, key, 'median_update_seconds', digits=2)}")
+                row.append(
+                    f"{cell(table, key, 'frozen_rmse')} {cell(table, key, 'median_update_seconds', digits=2)}"
+                )
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
     first = {case.name: run_case(case, case.seeds[0]) for case in cases} if not args.shrink else {}
     if first:

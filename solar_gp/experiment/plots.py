@@ -7,8 +7,8 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 
 def plot_growing_sine(result, path: str | Path) -> Path:
@@ -19,8 +19,10 @@ def plot_growing_sine(result, path: str | Path) -> Path:
     """
     X_test, truth = result.X_test, np.sin(result.X_test)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for axis, name, mean in ((top, "SGPR (batch)", result.sgpr.predict(X_test)[0]),
-                             (bottom, "SOLAR-GP", result.solar.predict(X_test)[0])):
+    for axis, name, mean in (
+        (top, "SGPR (batch)", result.sgpr.predict(X_test)[0]),
+        (bottom, "SOLAR-GP", result.solar.predict(X_test)[0]),
+    ):
         axis.plot(result.X, result.Y, ".", color="0.7", markersize=3, label="data")
         axis.plot(X_test, truth, "k--", linewidth=1, label="sin(x)")
         axis.plot(X_test, mean, "b", linewidth=1.5, label=f"{name} (RMSE {result.rmse[name]:.3f})")
@@ -61,8 +63,18 @@ def plot_teleop_paths(results: dict, path: str | Path) -> Path:
         colours = plt.cm.tab10(np.arange(len(result.inducing_inputs)) % 10)
         for colour, Z in zip(colours, result.inducing_inputs):
             axis.plot(*Z.T, "o", color=colour, markersize=3)
-        axis.set_title(f"{name}: RMSE {result.pass_rmse[-1] * 1000:.1f} mm, {len(result.inducing_inputs)} models",
-                       fontsize=9)
+        num_models = len(result.inducing_inputs)
+        axis.set_title(
+            f"{name}: RMSE {result.pass_rmse[-1] * 1000:.1f} mm, {num_models} model"
+            f"{'s' if num_models != 1 else ''}",
+            fontsize=9,
+        )
+        low, high = targets.min(axis=0), targets.max(axis=0)
+        margin = 0.5 * (high - low).max()
+        for set_limits, lo, hi in zip(
+            (axis.set_xlim, axis.set_ylim, getattr(axis, "set_zlim", None)), low, high
+        ):
+            set_limits(lo - margin, hi + margin)
         if not three_d:
             axis.set_aspect("equal")
         axis.legend(fontsize=7, loc="upper right")

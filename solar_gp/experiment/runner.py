@@ -60,6 +60,7 @@ class ModelConfig:
     kind: str = "solar"
     params: dict[str, Any] = field(default_factory=lambda: {"num_inducing": 25, "w_gen": 0.8})
     label: str | None = None
+    seeds: tuple[int, ...] | None = None  # None: the case's seeds
 
     @property
     def name(self) -> str:
@@ -143,19 +144,33 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
     np.random.seed(seed)
     loop = config.loop
-    return run_teleop(build_model(model or config.model, seed), robot, waypoints, q0=q0, rng=seed,
-                      num_init=loop.num_init, init_jitter_degrees=loop.init_jitter_degrees,
-                      train_every=loop.train_every, num_train_passes=loop.num_train_passes,
-                      frozen_pass=loop.frozen_pass, lowpass_coefficient=loop.lowpass_coefficient,
-                      use_snapshot=loop.use_snapshot)
+    return run_teleop(
+        build_model(model or config.model, seed),
+        robot,
+        waypoints,
+        q0=q0,
+        rng=seed,
+        num_init=loop.num_init,
+        init_jitter_degrees=loop.init_jitter_degrees,
+        train_every=loop.train_every,
+        num_train_passes=loop.num_train_passes,
+        frozen_pass=loop.frozen_pass,
+        lowpass_coefficient=loop.lowpass_coefficient,
+        use_snapshot=loop.use_snapshot,
+    )
 
 
 def shrunk(config: TeleopConfig, *, num_points: int = 30, max_iters: int = 30, num_train_passes: int = 2):
     """A small, fast version of a case (for tests and smoke runs): fewer waypoints, iterations, passes."""
-    params = {**config.model.params, "max_iters": max_iters} if config.model.kind == "solar" else \
-        config.model.params
-    return replace(config,
-                   trajectory=replace(config.trajectory, num_points=num_points),
-                   model=replace(config.model, params=params),
-                   loop=replace(config.loop, num_train_passes=num_train_passes),
-                   seeds=config.seeds[:1])
+    params = (
+        {**config.model.params, "max_iters": max_iters}
+        if config.model.kind == "solar"
+        else config.model.params
+    )
+    return replace(
+        config,
+        trajectory=replace(config.trajectory, num_points=num_points),
+        model=replace(config.model, params=params),
+        loop=replace(config.loop, num_train_passes=num_train_passes),
+        seeds=config.seeds[:1],
+    )

@@ -35,23 +35,37 @@ class Run:
 
 
 def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[Run]:
-    """Every (case, model, seed): the case's own model, then its baselines, over the case's seeds."""
-    return [Run(case, model, seed) for case in cases
-            for model in (case.model, *(case.baselines if with_baselines else ()))
-            for seed in case.seeds]
+    """Every (case, model, seed): the case's own model, then its baselines, over their seeds."""
+    return [
+        Run(case, model, seed)
+        for case in cases
+        for model in (case.model, *(case.baselines if with_baselines else ()))
+        for seed in (model.seeds if model.seeds is not None else case.seeds)
+    ]
 
 
 def execute(run: Run, out: Path) -> dict:
     """Run one triple, write its JSON (summary, per-pass RMSE, config) and return the record."""
     result = run_case(run.case, run.seed, run.model)
-    record = {"case": run.case.name, "model": run.model.name, "seed": run.seed,
-              "summary": result.summary(), "pass_rmse": result.pass_rmse.tolist(),
-              "config": to_mapping(run.case), "model_config": to_mapping(run.model)}
+    record = {
+        "case": run.case.name,
+        "model": run.model.name,
+        "seed": run.seed,
+        "summary": result.summary(),
+        "pass_rmse": result.pass_rmse.tolist(),
+        "config": to_mapping(run.case),
+        "model_config": to_mapping(run.model),
+    }
     path = run.path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=2))
-    logger.info("%s / %s / seed %d: frozen RMSE %.4f m", run.case.name, run.model.name, run.seed,
-                result.summary()["frozen_rmse"])
+    logger.info(
+        "%s / %s / seed %d: frozen RMSE %.4f m",
+        run.case.name,
+        run.model.name,
+        run.seed,
+        result.summary()["frozen_rmse"],
+    )
     return record
 
 
@@ -70,8 +84,10 @@ def summarize(records: list[dict]) -> dict:
         grouped.setdefault((record["case"], record["model"]), []).append(record["summary"])
     table = {}
     for key, summaries in grouped.items():
-        table[key] = {metric: (float(np.mean(values)), float(np.std(values)))
-                      for metric in summaries[0]
-                      for values in [[s[metric] for s in summaries]]}
+        table[key] = {
+            metric: (float(np.mean(values)), float(np.std(values)))
+            for metric in summaries[0]
+            for values in [[s[metric] for s in summaries]]
+        }
         table[key]["seeds"] = (len(summaries), 0.0)
     return table

@@ -1,0 +1,54 @@
+"""The solar-gp command: default job routing, run with a config, the demo, and clear errors."""
+
+import pytest
+import yaml
+
+from solar_gp import cli
+
+
+def small_case(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "tiny",
+                "trajectory": {
+                    "shape": "circle",
+                    "num_points": 12,
+                    "centre_offset": [-0.1, 0.0],
+                    "params": {"radius": 0.1},
+                },
+                "model": {"kind": "solar", "params": {"num_inducing": 10, "max_iters": 10}},
+                "loop": {"num_init": 15, "num_train_passes": 1},
+                "paper": {"rmse": 0.005, "num_models": 2},
+            }
+        )
+    )
+    return path
+
+
+def test_no_command_is_the_default_run(monkeypatch):
+    seen = []
+    monkeypatch.setattr(cli, "_run", lambda args: seen.append(args.command) or 0)
+    assert cli.main([]) == 0 and seen == ["run"]
+
+
+def test_run_with_a_config_prints_every_pass(tmp_path, capsys):
+    assert cli.main(["run", "--config", str(small_case(tmp_path)), "--seeds", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "case 'tiny'" in out and "seed 0: RMSE per pass [mm]" in out and "paper: RMSE 5.0 mm" in out
+
+
+def test_demo_prints_what_it_learned(capsys):
+    assert cli.main(["demo", "--batches", "3", "--inducing", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "local models of 6 inducing inputs" in out and "SGPR (batch)" in out and "streaming SGP" in out
+
+
+def test_bad_config_is_a_usage_error(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("robot: {kind: hexapod}\n")
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["run", "--config", str(bad)])
+    assert exit_info.value.code == 2
+    assert "robot.kind must be one of" in capsys.readouterr().err

@@ -1,0 +1,85 @@
+"""solar_gp.experiment.runner and sweep: every shipped config runs end to end, shrunk; runs resume."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from solar_gp.experiment.config import load_config
+from solar_gp.experiment.runner import (
+    ModelConfig,
+    TeleopConfig,
+    build_model,
+    build_robot,
+    build_waypoints,
+    run_case,
+    shrunk,
+)
+from solar_gp.experiment.sweep import execute_all, runs_of, summarize
+
+CONFIGS = sorted((Path(__file__).resolve().parent.parent / "configs" / "table1").glob("*.yaml"))
+
+
+def test_every_table1_case_is_shipped():
+    assert {path.stem for path in CONFIGS} == {"pentagon", "spiral", "star", "helix", "circle", "triangle"}
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_shipped_case_starts_at_the_start_pose_and_stays_in_reach(path):
+    case = load_config(TeleopConfig, path)
+    robot = build_robot(case.robot)
+    start = robot.fk(np.asarray(case.q0)[None, :])[0]
+    waypoints = build_waypoints(case.trajectory, start)
+    np.testing.assert_allclose(waypoints[0], start, atol=1e-9)
+    assert np.linalg.norm(waypoints, axis=1).max() < 0.95 * robot.reach
+    assert case.paper.rmse is not None and len(case.seeds) == 3
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_shipped_case_runs_shrunk_and_tracks(path):
+    case = shrunk(load_config(TeleopConfig, path), num_points=25, max_iters=25, num_train_passes=2)
+    result = run_case(case, seed=0)
+    summary = result.summary()
+    assert result.pass_rmse.shape == (3,)
+    assert summary["frozen_rmse"] < 0.01, summary
+    assert summary["frozen_rmse"] <= summary["first_pass_rmse"]
+
+
+def test_build_model_errors():
+    with pytest.raises(ValueError, match="unknown model kind 'gpflow'"):
+        build_model(ModelConfig("gpflow", {}), seed=0)
+    with pytest.raises(ValueError, match="model 'solar'"):
+        build_model(ModelConfig("solar", {"num_inducers": 3}), seed=0)
+    with pytest.raises(ValueError, match="w_gen"):
+        build_model(ModelConfig("solar", {"w_gen": 2.0}), seed=0)
+
+
+def test_q0_and_offset_must_fit_the_robot():
+    with pytest.raises(ValueError, match="q0 must have 3 entries"):
+        run_case(TeleopConfig(q0=(0.1, 0.2)), seed=0)
+    case = TeleopConfig()
+    with pytest.raises(ValueError, match="centre_offset must have 2 entries"):
+        build_waypoints(replace(case.trajectory, centre_offset=(0.0, 0.0, 0.0)), np.zeros(2))
+
+
+def test_sweep_stores_resumes_and_summarizes(tmp_path, monkeypatch):
+    case = replace(
+        shrunk(TeleopConfig(), num_points=12, max_iters=10, num_train_passes=1),
+        seeds=(0, 1),
+        baselines=(ModelConfig("exact_gp", {"max_iters": 10}, label="exact"),),
+    )
+    runs = runs_of([case])
+    assert [(r.model.name, r.seed) for r in runs] == [("solar", 0), ("solar", 1), ("exact", 0), ("exact", 1)]
+    records = execute_all(runs, tmp_path)
+    assert all(run.path(tmp_path).exists() for run in runs)
+    table = summarize(records)
+    assert table[("pentagon", "exact")]["seeds"] == (2, 0.0)
+    mean, std = table[("pentagon", "solar")]["frozen_rmse"]
+    assert mean == pytest.approx(np.mean([r["summary"]["frozen_rmse"] for r in records[:2]]))
+
+    import solar_gp.experiment.sweep as sweep
+
+    monkeypatch.setattr(sweep, "run_case", lambda *a, **k: pytest.fail("a stored run was run again"))
+    again = execute_all(runs, tmp_path)
+    assert again == records
