@@ -1,10 +1,9 @@
 """Fig. 3 (toy sine): SolarGP vs single sparse GPs of equal total inducing count on a growing range.
 
-    python experiments/fig3_sine.py [--config configs/fig3_sine.yaml] [--out results/fig3]
+python experiments/fig3_sine.py [--config configs/fig3_sine.yaml] [--out results/fig3]
 """
 
 import argparse
-import dataclasses
 import json
 from pathlib import Path
 
@@ -17,15 +16,19 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--config", default=ROOT / "configs" / "fig3_sine.yaml")
     parser.add_argument("--out", default=ROOT / "results" / "fig3")
     args = parser.parse_args()
     config = load_config(GrowingSineConfig, args.config)
     result = run_growing_sine(config)
     solar, out = result.solar, Path(args.out)
-    print(f"SOLAR-GP opened {solar.num_models} local models; single models hold {result.total_inducing} "
-          "inducing inputs")
+    print(
+        f"SOLAR-GP opened {solar.num_models} local models; single models hold {result.total_inducing} "
+        "inducing inputs"
+    )
     print(f"{'model':28s} {'RMSE':>8s} {'train s':>8s}")
     for name, rmse in result.rmse.items():
         print(f"{name:28s} {rmse:8.4f} {result.seconds[name]:8.1f}")
@@ -33,15 +36,25 @@ def main() -> None:
     rules = {}
     for rule in WEIGHTING_RULES:
         top_k = 2 if rule == "top_k" else None
-        mean = mixture_predict(solar.local_models, solar.centers, solar.W, result.X_test, weighting=rule,
-                               top_k=top_k)[0]
+        mean = mixture_predict(
+            solar.local_models, solar.centers, solar.W, result.X_test, weighting=rule, top_k=top_k
+        )[0]
         rules[rule] = float(((mean - truth) ** 2).mean() ** 0.5)
         print(f"{'SOLAR-GP, weighting ' + rule:28s} {rules[rule]:8.4f}")
     figure = plot_growing_sine(result, out / "fig3_sine.png")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps({"config": to_mapping(config), "rmse": result.rmse,
-                                                  "seconds": result.seconds, "weighting_rmse": rules,
-                                                  "num_models": solar.num_models}, indent=2))
+    (out / "results.json").write_text(
+        json.dumps(
+            {
+                "config": to_mapping(config),
+                "rmse": result.rmse,
+                "seconds": result.seconds,
+                "weighting_rmse": rules,
+                "num_models": solar.num_models,
+            },
+            indent=2,
+        )
+    )
     print(f"wrote {figure} and {out / 'results.json'}")
 
 

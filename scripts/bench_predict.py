@@ -44,9 +44,15 @@ def build_models(rng, num_models, num_inducing, input_dim, num_outputs):
     models = []
     for c in centers:
         X = c + 0.5 * rng.normal(size=(4 * num_inducing, input_dim))
-        Y = np.sin(X @ rng.normal(size=(input_dim, num_outputs))) + 0.05 * rng.normal(size=(len(X), num_outputs))
-        kernel = GPy.kern.RBF(input_dim, variance=rng.uniform(0.5, 2.0), ARD=True,
-                              lengthscale=rng.uniform(0.3, 1.5, size=input_dim))
+        Y = np.sin(X @ rng.normal(size=(input_dim, num_outputs))) + 0.05 * rng.normal(
+            size=(len(X), num_outputs)
+        )
+        kernel = GPy.kern.RBF(
+            input_dim,
+            variance=rng.uniform(0.5, 2.0),
+            ARD=True,
+            lengthscale=rng.uniform(0.3, 1.5, size=input_dim),
+        )
         model = GPy.models.SparseGPRegression(X, Y, kernel, Z=X[:num_inducing].copy())
         model.likelihood.variance = rng.uniform(0.005, 0.05)
         models.append(model)
@@ -100,8 +106,10 @@ def main():
     ]
     error = max(np.max(np.abs(a - b)) for a, b in zip(snapshot.predict(batches[0]), reference(batches[0])))
 
-    print(f"K={args.models} models, M={args.inducing} inducing, d={args.input_dim}, R={args.outputs}, "
-          f"weighting={args.weighting!r}, numpy {np.__version__}, GPy {GPy.__version__}")
+    print(
+        f"K={args.models} models, M={args.inducing} inducing, d={args.input_dim}, R={args.outputs}, "
+        f"weighting={args.weighting!r}, numpy {np.__version__}, GPy {GPy.__version__}"
+    )
     width = max(len(name) for name, _ in rows)
     print(f"{'':{width}}  {'median':>12}  {'p90':>12}  {'calls':>6}")
     for name, times in rows:

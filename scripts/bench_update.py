@@ -45,7 +45,9 @@ def sgpr_refit_seconds(X, Y, num_inducing, max_iters, rng):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--batch", type=int, default=10, help="pairs per timed update")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--max-iters", type=int, default=50)
@@ -67,8 +69,10 @@ def main():
         seen += args.batch * args.repeats
         sgpr = sgpr_refit_seconds(np.vstack(X_all), np.vstack(Y_all), args.inducing, args.max_iters, rng)
         rows.append((target, solar.num_models, median, sgpr))
-    print(f"SolarGP update of {args.batch} pairs (median of {args.repeats}), M={args.inducing}, "
-          f"max_iters={args.max_iters}; SGPR refit on all data with the same M and max_iters")
+    print(
+        f"SolarGP update of {args.batch} pairs (median of {args.repeats}), M={args.inducing}, "
+        f"max_iters={args.max_iters}; SGPR refit on all data with the same M and max_iters"
+    )
     print(f"{'pairs seen':>10s} {'models':>7s} {'SolarGP update [s]':>19s} {'SGPR refit [s]':>15s}")
     for seen_, models, median, sgpr in rows:
         print(f"{seen_:10d} {models:7d} {median:19.3f} {sgpr:15.3f}")

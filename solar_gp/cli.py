@@ -17,15 +17,19 @@ def _run(args: argparse.Namespace) -> int:
     """Run one teleoperation case (the built-in default, or a YAML config) and print what happened."""
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     seeds = args.seeds or config.seeds[:1]
-    print(f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
-          f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}")
+    print(
+        f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
+        f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}"
+    )
     for seed in seeds:
         result = run_case(config, seed)
         summary = result.summary()
         passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
-        print(f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
-              f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
-              f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us")
+        print(
+            f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
+            f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
+            f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
+        )
     if config.paper.rmse is not None:
         print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
     return 0
@@ -33,19 +37,32 @@ def _run(args: argparse.Namespace) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     """Stream a growing sine into SolarGP and print what it learned beside single sparse GPs."""
-    config = GrowingSineConfig(num_batches=args.batches, num_inducing=args.inducing, w_gen=args.w_gen,
-                               weighting=args.weighting, seed=args.seed)
+    config = GrowingSineConfig(
+        num_batches=args.batches,
+        num_inducing=args.inducing,
+        w_gen=args.w_gen,
+        weighting=args.weighting,
+        seed=args.seed,
+    )
     result = run_growing_sine(config)
     solar = result.solar
-    print(f"streamed sin(x) + noise over [0, {config.num_batches * config.batch_width:g}) "
-          f"in {config.num_batches} batches of {config.batch_size} pairs")
-    print(f"SOLAR-GP: {solar.num_models} local models of {config.num_inducing} inducing inputs "
-          f"(w_gen {config.w_gen}, weighting '{config.weighting}')")
+    print(
+        f"streamed sin(x) + noise over [0, {config.num_batches * config.batch_width:g}) "
+        f"in {config.num_batches} batches of {config.batch_size} pairs"
+    )
+    print(
+        f"SOLAR-GP: {solar.num_models} local models of {config.num_inducing} inducing inputs "
+        f"(w_gen {config.w_gen}, weighting '{config.weighting}')"
+    )
     for k, (model, centre, count) in enumerate(zip(solar.local_models, solar.centers, solar.pair_counts)):
-        print(f"  model {k}: centre {centre[0]:6.2f}, {count:3d} pairs, lengthscale "
-              f"{model.kern.lengthscale.values[0]:.3f}, noise variance {model.likelihood.variance.item():.2e}")
+        print(
+            f"  model {k}: centre {centre[0]:6.2f}, {count:3d} pairs, lengthscale "
+            f"{model.kern.lengthscale.values[0]:.3f}, noise variance {model.likelihood.variance.item():.2e}"
+        )
     print(f"base model lengthscale {solar.base_model.kern.lengthscale.values[0]:.3f} -> W = {solar.W[0]:.4f}")
-    print(f"RMSE against sin(x) over the whole range (single models: {result.total_inducing} inducing inputs):")
+    print(
+        f"RMSE against sin(x) over the whole range (single models: {result.total_inducing} inducing inputs):"
+    )
     for name, rmse in result.rmse.items():
         print(f"  {name:14s} {rmse:.4f}   (trained in {result.seconds[name]:.1f} s)")
     return 0
@@ -78,8 +95,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         args = parser.parse_args(argv + [DEFAULT_COMMAND])
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(asctime)s %(name)s %(levelname)s: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(asctime)s %(name)s %(levelname)s: %(message)s",
+    )
     try:
         return args.run(args)
     except ValueError as err:

@@ -19,7 +19,9 @@ def _finite_array(value, name: str, *, ndim: tuple[int, ...] = (1, 2)) -> np.nda
     except (TypeError, ValueError) as err:
         raise ValueError(f"{name} must be a numeric array: {err}") from None
     if array.ndim not in ndim:
-        raise ValueError(f"{name} must have {' or '.join(map(str, ndim))} dimension(s), got shape {array.shape}")
+        raise ValueError(
+            f"{name} must have {' or '.join(map(str, ndim))} dimension(s), got shape {array.shape}"
+        )
     if array.size == 0:
         raise ValueError(f"{name} is empty (shape {array.shape})")
     if not np.all(np.isfinite(array)):

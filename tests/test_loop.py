@@ -71,7 +71,7 @@ class FakeModel:
 
 
 class SnapshotModel(FakeModel):
-    """A FakeModel with ``snapshot()``: frozen copies that predict the angles of the moment they were taken."""
+    """A FakeModel with ``snapshot()``: frozen copies predicting the angles of the moment they were taken."""
 
     def __init__(self, q):
         super().__init__(q)
@@ -122,8 +122,16 @@ def test_solar_gp_learns_the_pentagon(arm):
     """
     waypoints = pentagon_path(arm, 41)
     model = SolarGP(num_inducing=15, w_gen=0.8, max_iters=40, seed=0)
-    result = run_teleop(model, arm, waypoints, q0=Q0, num_init=25, train_every=8, num_train_passes=2,
-                        rng=np.random.default_rng(0))
+    result = run_teleop(
+        model,
+        arm,
+        waypoints,
+        q0=Q0,
+        num_init=25,
+        train_every=8,
+        num_train_passes=2,
+        rng=np.random.default_rng(0),
+    )
 
     assert_consistent(result, 41, arm)
     summary = result.summary()
@@ -159,8 +167,7 @@ def test_every_baseline_runs_through_the_loop(name, arm):
     """
     waypoints = pentagon_path(arm, 21)
     model = BASELINES[name]()
-    result = run_teleop(model, arm, waypoints, q0=Q0, num_init=20, train_every=10, num_train_passes=1,
-                        rng=0)
+    result = run_teleop(model, arm, waypoints, q0=Q0, num_init=20, train_every=10, num_train_passes=1, rng=0)
 
     assert_consistent(result, 21, arm)
     np.testing.assert_array_equal(result.update_steps, [9, 19, 20])
@@ -177,8 +184,17 @@ def test_every_baseline_runs_through_the_loop(name, arm):
 
 def test_initial_pairs_are_jittered_about_q0(arm):
     model = FakeModel(Q0)
-    run_teleop(model, arm, pentagon_path(arm, 6), q0=Q0, num_init=12, init_jitter_degrees=2.0,
-               num_train_passes=1, frozen_pass=False, rng=0)
+    run_teleop(
+        model,
+        arm,
+        pentagon_path(arm, 6),
+        q0=Q0,
+        num_init=12,
+        init_jitter_degrees=2.0,
+        num_train_passes=1,
+        frozen_pass=False,
+        rng=0,
+    )
 
     X, Y = model.initial_pairs
     q_init = AngleEncoder(3).decode(Y)
@@ -218,8 +234,9 @@ def test_a_failed_update_keeps_its_pairs_for_the_next(error, arm, caplog):
     assert sum(X.shape[0] for X, _ in model.learned) == 10
     np.testing.assert_allclose(np.vstack([X for X, _ in model.learned]), result.reached[:10])
     assert result.summary()["num_failed_updates"] == 1
-    assert any("failed" in record.getMessage() and record.levelno == logging.WARNING
-               for record in caplog.records)
+    assert any(
+        "failed" in record.getMessage() and record.levelno == logging.WARNING for record in caplog.records
+    )
 
 
 def test_an_unexpected_update_error_propagates(arm):
@@ -241,8 +258,16 @@ def test_new_models_are_recorded_at_their_update(arm):
 @pytest.mark.parametrize("use_snapshot", [True, False])
 def test_predictions_come_from_a_snapshot_refreshed_after_each_update(use_snapshot, arm):
     model = SnapshotModel(Q0)
-    result = run_teleop(model, arm, pentagon_path(arm, 6), q0=Q0, train_every=3, num_train_passes=1,
-                        use_snapshot=use_snapshot, rng=0)
+    result = run_teleop(
+        model,
+        arm,
+        pentagon_path(arm, 6),
+        q0=Q0,
+        train_every=3,
+        num_train_passes=1,
+        use_snapshot=use_snapshot,
+        rng=0,
+    )
 
     if use_snapshot:
         assert model.num_predicts == 0
@@ -257,8 +282,16 @@ def test_predictions_come_from_a_snapshot_refreshed_after_each_update(use_snapsh
 def test_lowpass_filter_moves_joints_a_fraction_of_the_way(arm):
     target = np.array([0.5, 0.4, 1.3])
     coefficient = 0.2
-    result = run_teleop(FakeModel(target), arm, pentagon_path(arm, 6), q0=Q0, train_every=3,
-                        num_train_passes=1, lowpass_coefficient=coefficient, rng=0)
+    result = run_teleop(
+        FakeModel(target),
+        arm,
+        pentagon_path(arm, 6),
+        q0=Q0,
+        train_every=3,
+        num_train_passes=1,
+        lowpass_coefficient=coefficient,
+        rng=0,
+    )
 
     remaining = (1 - coefficient) ** np.arange(1, 13)
     np.testing.assert_allclose(result.joint_commands, target + remaining[:, None] * (Q0 - target))
@@ -268,8 +301,9 @@ def test_joint_commands_are_clipped_to_the_limits(arm):
     limits = np.array([[-1.0, 1.0], [-0.5, 1.2], [-2.0, 2.0]])
     limited_arm = PlanarArm([0.4, 0.35, 0.25], limits)
     model = FakeModel([2.5, -1.0, 1.5])
-    result = run_teleop(model, limited_arm, pentagon_path(arm, 6), q0=Q0, train_every=3, num_train_passes=1,
-                        rng=0)
+    result = run_teleop(
+        model, limited_arm, pentagon_path(arm, 6), q0=Q0, train_every=3, num_train_passes=1, rng=0
+    )
 
     np.testing.assert_allclose(result.joint_commands, np.tile([1.0, -0.5, 1.5], (12, 1)))
     X, Y = model.learned[0]
@@ -279,8 +313,9 @@ def test_joint_commands_are_clipped_to_the_limits(arm):
 
 def test_passes_without_a_frozen_pass_or_without_training(arm):
     waypoints = pentagon_path(arm, 5)
-    trained = run_teleop(FakeModel(Q0), arm, waypoints, q0=Q0, train_every=5, num_train_passes=2,
-                         frozen_pass=False, rng=0)
+    trained = run_teleop(
+        FakeModel(Q0), arm, waypoints, q0=Q0, train_every=5, num_train_passes=2, frozen_pass=False, rng=0
+    )
     frozen_only = run_teleop(FakeModel(Q0), arm, waypoints, q0=Q0, num_train_passes=0, rng=0)
 
     assert trained.num_passes == 2 and np.isnan(trained.summary()["frozen_rmse"])
@@ -317,7 +352,9 @@ BAD_OPTIONS = [
 ]
 
 
-@pytest.mark.parametrize(("name", "options"), BAD_OPTIONS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(BAD_OPTIONS)])
+@pytest.mark.parametrize(
+    ("name", "options"), BAD_OPTIONS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(BAD_OPTIONS)]
+)
 def test_bad_options_raise_value_error_naming_them(name, options, arm):
     model = FakeModel(Q0)
     arguments = {"waypoints": pentagon_path(arm, 5), "q0": Q0} | options

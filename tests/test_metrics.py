@@ -90,9 +90,13 @@ def test_timing_summary_hand_computed():
         lambda: nmse(np.arange(4.0), np.arange(3.0)),
         lambda: msll(np.ones((2, 1)), np.ones((2, 1)), np.zeros((2, 1)), y_train_mean=0.0, y_train_var=1.0),
         lambda: msll(np.ones((2, 2)), np.ones((2, 2)), np.ones((2, 3)), y_train_mean=0.0, y_train_var=1.0),
-        lambda: msll(np.ones((2, 2)), np.ones((2, 2)), np.ones((2, 2)), y_train_mean=[0.0] * 3, y_train_var=1.0),
+        lambda: msll(
+            np.ones((2, 2)), np.ones((2, 2)), np.ones((2, 2)), y_train_mean=[0.0] * 3, y_train_var=1.0
+        ),
         lambda: msll(np.ones((2, 1)), np.ones((2, 1)), np.ones((2, 1)), y_train_mean=0.0, y_train_var=-1.0),
-        lambda: msll(np.ones((2, 1)), np.full((2, 1), np.inf), np.ones((2, 1)), y_train_mean=0.0, y_train_var=1.0),
+        lambda: msll(
+            np.ones((2, 1)), np.full((2, 1), np.inf), np.ones((2, 1)), y_train_mean=0.0, y_train_var=1.0
+        ),
         lambda: timing_summary([]),
         lambda: timing_summary([0.1, -0.2]),
         lambda: timing_summary([[0.1]]),

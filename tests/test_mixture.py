@@ -33,8 +33,11 @@ def normalised_rows(weights):
 @pytest.mark.parametrize(
     ("rule", "top_k", "expected"),
     [
-        ("paper", None, normalised([1.0 * np.exp(-1.0), 0.9 * np.exp(-1.0), 0.8 * np.exp(-1.0),
-                                    0.7 * np.exp(-0.1)])),
+        (
+            "paper",
+            None,
+            normalised([1.0 * np.exp(-1.0), 0.9 * np.exp(-1.0), 0.8 * np.exp(-1.0), 0.7 * np.exp(-0.1)]),
+        ),
         ("nearest", None, [1.0, 0.0, 0.0, 0.0]),
         ("top_k", 2, normalised([1.0 * np.exp(-1.0), 0.9 * np.exp(-1.0), 0.0, 0.0])),
         # the published code keeps the 3 largest w / V, here models 3, 0 and 1
@@ -139,8 +142,9 @@ def test_combine_matches_the_mixture_moments(shared_variance):
     variances = rng.uniform(0.1, 1.0, size=(K, N, 1 if shared_variance else R))
     mean, var = combine(p, means, variances)
     v = np.broadcast_to(variances, means.shape)
-    expected_mean = np.array([[sum(p[n, k] * means[k, n, r] for k in range(K)) for r in range(R)]
-                              for n in range(N)])
+    expected_mean = np.array(
+        [[sum(p[n, k] * means[k, n, r] for k in range(K)) for r in range(R)] for n in range(N)]
+    )
     expected_second = np.einsum("nk,knr->nr", p, v + means**2)
     np.testing.assert_allclose(mean, expected_mean, rtol=1e-13)
     np.testing.assert_allclose(var, expected_second - expected_mean**2, rtol=1e-10)
@@ -180,7 +184,11 @@ def sparse_gp(rng, offset, num_outputs=2):
 
 def test_mixture_predict_composes_local_predictions():
     rng = np.random.default_rng(4)
-    models, centers, W = [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)], np.array([[0.0, 0.0], [2.0, 2.0]]), np.ones(2)
+    models, centers, W = (
+        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)],
+        np.array([[0.0, 0.0], [2.0, 2.0]]),
+        np.ones(2),
+    )
     X = rng.normal(size=(6, 2)) + 1.0
     mean, var = mixture_predict(models, centers, W, X, weighting="precision")
     local = [m.predict(X) for m in models]  # means [N, R], variances [N, 1]

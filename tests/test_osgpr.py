@@ -50,6 +50,7 @@ def central_difference_gradient(model, step=1e-5):
 
 # ---------------------------------------------------------------- gradients
 
+
 @pytest.mark.parametrize("R", [1, 3])
 def test_checkgrad_first_second_and_third_batch(make_kernel, R):
     batches = [sine_data(40, d=2, r=R, seed=s, low=-3 + s, high=s) for s in range(3)]
@@ -74,7 +75,7 @@ def test_optimize_learns_hyperparameters_and_inducing_inputs(make_kernel):
     model.optimize(max_iters=200)
     assert model.log_likelihood() > before_bound + 10.0
     assert np.max(np.abs(model.Z - before_Z)) > 1e-2
-    assert np.max(np.abs(model.kern.param_array - before_params[-model.kern.size - 1:-1])) > 1e-2
+    assert np.max(np.abs(model.kern.param_array - before_params[-model.kern.size - 1 : -1])) > 1e-2
     assert model.likelihood.variance.item() < 0.5
 
     streamed = model.update(*sine_data(40, d=2, r=2, seed=4, low=1.0, high=5.0))
@@ -84,6 +85,7 @@ def test_optimize_learns_hyperparameters_and_inducing_inputs(make_kernel):
 
 
 # ---------------------------------------------------------------- exactness
+
 
 @pytest.mark.parametrize("R", [1, 3])
 def test_first_batch_equals_gpy_sparse_gp_regression(make_kernel, R):
@@ -113,7 +115,9 @@ def test_uninformative_prior_gives_titsias_bound(make_kernel):
 
 def streamed_and_batch(kernel, noise=0.05, R=2, num_batches=3):
     """Streaming with fixed hyperparameters and Z kept, and one batch model on all the data."""
-    batches = [sine_data(30, d=1, r=R, seed=10 + s, low=-3 + 2 * s, high=-1 + 2 * s) for s in range(num_batches)]
+    batches = [
+        sine_data(30, d=1, r=R, seed=10 + s, low=-3 + 2 * s, high=-1 + 2 * s) for s in range(num_batches)
+    ]
     Z = np.linspace(-3, 3, 8)[:, None]
     likelihood = GPy.likelihoods.Gaussian(variance=noise)
     model = OSGPR(*batches[0], kernel.copy(), Z, likelihood=likelihood.copy())
@@ -169,16 +173,27 @@ def test_permuting_inducing_inputs_changes_nothing(make_kernel):
     rng = np.random.default_rng(0)
     b, a = rng.permutation(model.Z.shape[0]), rng.permutation(model.prior.num_inducing)
     p = model.prior
-    permuted_prior = StreamingPrior(Z=p.Z[a], Kaa=p.Kaa[np.ix_(a, a)], Delta=p.Delta[np.ix_(a, a)], eta=p.eta[a])
-    permuted = OSGPR(model.X, model.Y, model.kern.copy(), model.Z.values[b], prior=permuted_prior,
-                     likelihood=model.likelihood.copy())
+    permuted_prior = StreamingPrior(
+        Z=p.Z[a], Kaa=p.Kaa[np.ix_(a, a)], Delta=p.Delta[np.ix_(a, a)], eta=p.eta[a]
+    )
+    permuted = OSGPR(
+        model.X,
+        model.Y,
+        model.kern.copy(),
+        model.Z.values[b],
+        prior=permuted_prior,
+        likelihood=model.likelihood.copy(),
+    )
     assert permuted.log_likelihood() == pytest.approx(model.log_likelihood(), rel=1e-10)
     Xs = sine_data(10, d=2, seed=15)[0]
     np.testing.assert_allclose(permuted.predict(Xs)[0], model.predict(Xs)[0], atol=1e-10)
-    np.testing.assert_allclose(permuted.gradient[b.size * 2:], model.gradient[b.size * 2:], rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(
+        permuted.gradient[b.size * 2 :], model.gradient[b.size * 2 :], rtol=1e-6, atol=1e-8
+    )
 
 
 # ---------------------------------------------------------------- the hand-on and the GPy contract
+
 
 def test_streaming_prior_is_frozen_picklable_and_in_closed_form():
     model = first_model(lambda d: GPy.kern.RBF(d, ARD=True), *sine_data(40, d=2, r=2, seed=16))
@@ -202,7 +217,8 @@ def test_streaming_prior_is_frozen_picklable_and_in_closed_form():
     # const = -1/2 m' S^-1 m + R/2 (log|Ka'| - log|S_a|), per output column.
     R = prior.output_dim
     expected = -0.5 * np.trace(m_b.T @ np.linalg.solve(S_b, m_b)) + 0.5 * R * (
-        np.linalg.slogdet(Kbb)[1] - np.linalg.slogdet(S_b)[1])
+        np.linalg.slogdet(Kbb)[1] - np.linalg.slogdet(S_b)[1]
+    )
     assert prior.constant == pytest.approx(expected, rel=1e-6)
 
 
@@ -245,6 +261,7 @@ def test_model_pickles_and_prints():
 
 # ---------------------------------------------------------------- bad input
 
+
 @pytest.mark.parametrize(
     "field, value, message",
     [
@@ -280,7 +297,12 @@ def test_bad_prior_and_kernel_are_rejected():
     with pytest.raises(ValueError, match="kernel has input_dim 3"):
         OSGPR(np.zeros((4, 2)), np.zeros((4, 2)), GPy.kern.RBF(3), np.zeros((2, 2)))
     with pytest.raises(ValueError, match="Gaussian"):
-        OSGPR(np.zeros((4, 2)), np.zeros((4, 2)), GPy.kern.RBF(2), np.zeros((2, 2)),
-              likelihood=GPy.likelihoods.Bernoulli())
+        OSGPR(
+            np.zeros((4, 2)),
+            np.zeros((4, 2)),
+            GPy.kern.RBF(2),
+            np.zeros((2, 2)),
+            likelihood=GPy.likelihoods.Bernoulli(),
+        )
     with pytest.raises(ValueError, match="X must be a 2-D"):
         model.update(np.zeros(4), np.zeros((4, 2)))

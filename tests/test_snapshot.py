@@ -1,4 +1,4 @@
-"""Tests for ``PredictorSnapshot``: equality with the reference ``mixture_predict``, immutability, pickling."""
+"""Tests for ``PredictorSnapshot``: equality with ``mixture_predict``, immutability, pickling."""
 
 import functools
 import pickle
@@ -50,7 +50,9 @@ def shared_models(num_outputs, kernel="rbf", num_models=7):
     """``local_models`` built once per configuration (GPy models are slow to build); do not mutate."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Your kernel has a different input dimension")
-        return local_models(np.random.default_rng(num_outputs), num_models, num_outputs, kernel=KERNELS[kernel])
+        return local_models(
+            np.random.default_rng(num_outputs), num_models, num_outputs, kernel=KERNELS[kernel]
+        )
 
 
 def first(num_models, num_outputs, kernel="rbf"):

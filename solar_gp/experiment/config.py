@@ -33,8 +33,10 @@ def from_mapping(cls: type[C], mapping: dict[str, Any] | None, *, where: str = "
     if unknown:
         raise ValueError(f"unknown key(s) {unknown} in {where or cls.__name__}; valid keys: {sorted(fields)}")
     hints = typing.get_type_hints(cls)
-    values = {name: _coerce(hints[name], value, f"{where}.{name}" if where else name)
-              for name, value in mapping.items()}
+    values = {
+        name: _coerce(hints[name], value, f"{where}.{name}" if where else name)
+        for name, value in mapping.items()
+    }
     return cls(**values)
 
 
@@ -89,8 +91,9 @@ def _coerce(hint, value, where: str):
         return value
     if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
-    if hint is Any or (isinstance(hint, type) and isinstance(value, hint) and not
-                       (hint is int and isinstance(value, bool))):
+    if hint is Any or (
+        isinstance(hint, type) and isinstance(value, hint) and not (hint is int and isinstance(value, bool))
+    ):
         return value
     name = getattr(hint, "__name__", str(hint))
     raise ValueError(f"{where} must be of type {name}, got {value!r}")

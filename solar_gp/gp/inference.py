@@ -41,8 +41,9 @@ class _OldInducing(NamedTuple):
     P: np.ndarray  # [M_b, M_a]  Lb^-1 Kba
 
 
-def streaming_vfe(kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood,
-                  prior: StreamingPrior | None = None):
+def streaming_vfe(
+    kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood, prior: StreamingPrior | None = None
+):
     """The streaming VFE bound, its posterior and its gradients.
 
     :param kern: a GPy kernel (current hyperparameters).

@@ -7,8 +7,8 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .linalg import single_threaded
 from .inference import StreamingVFE
+from .linalg import single_threaded
 from .streaming import StreamingPrior
 
 
@@ -28,8 +28,9 @@ class OSGPR(SparseGP):
     :param likelihood: a ``GPy.likelihoods.Gaussian``; a new one of unit variance by default.
     """
 
-    def __init__(self, X, Y, kernel, Z, prior: StreamingPrior | None = None, likelihood=None,
-                 name: str = "osgpr"):
+    def __init__(
+        self, X, Y, kernel, Z, prior: StreamingPrior | None = None, likelihood=None, name: str = "osgpr"
+    ):
         streaming = prior is not None
         X = as_matrix(X, "X", allow_empty=streaming)
         Y = as_matrix(Y, "Y", allow_empty=streaming)
@@ -49,15 +50,18 @@ class OSGPR(SparseGP):
         if likelihood is None:
             likelihood = Gaussian()
         elif not isinstance(likelihood, Gaussian):
-            raise ValueError(f"likelihood must be a GPy.likelihoods.Gaussian, got {type(likelihood).__name__}")
+            raise ValueError(
+                f"likelihood must be a GPy.likelihoods.Gaussian, got {type(likelihood).__name__}"
+            )
         self.prior = prior
         super().__init__(X, Y, Z, kernel, likelihood, inference_method=StreamingVFE(), name=name)
 
     def parameters_changed(self):
         """Rebuild the bound, the GPy posterior (all prediction caches) and the gradients."""
         self.posterior, self._log_marginal_likelihood, self.grad_dict, self._handoff = (
-            self.inference_method.inference(self.kern, self.X, self.Y, self.Z.values, self.likelihood,
-                                            self.prior)
+            self.inference_method.inference(
+                self.kern, self.X, self.Y, self.Z.values, self.likelihood, self.prior
+            )
         )
         self._update_gradients()
 
@@ -85,9 +89,10 @@ class OSGPR(SparseGP):
 
     @single_threaded
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
-        """GPy's ``optimize`` (L-BFGS-B by default), with BLAS on one thread (see ``single_threaded_blas``)."""
-        return super().optimize(optimizer=optimizer, start=start, messages=messages, max_iters=max_iters,
-                                **kwargs)
+        """GPy's ``optimize`` (L-BFGS-B by default) with BLAS on one thread (``single_threaded_blas``)."""
+        return super().optimize(
+            optimizer=optimizer, start=start, messages=messages, max_iters=max_iters, **kwargs
+        )
 
     @property
     def num_old_inducing(self) -> int:
@@ -109,10 +114,16 @@ class OSGPR(SparseGP):
         :param Z: [M', d] its initial inducing inputs; a copy of this model's Z by default.
         """
         Z = self.Z.values if Z is None else Z
-        return OSGPR(X_new, Y_new, self.kern.copy(), Z, prior=self.streaming_prior(),
-                     likelihood=self.likelihood.copy(), name=self.name)
+        return OSGPR(
+            X_new,
+            Y_new,
+            self.kern.copy(),
+            Z,
+            prior=self.streaming_prior(),
+            likelihood=self.likelihood.copy(),
+            name=self.name,
+        )
 
     def inducing_posterior(self) -> tuple[np.ndarray, np.ndarray]:
         """``(m_b [M, R], S_b [M, M])``: q(f(Z)) of this model; for inspection and tests."""
         return self.streaming_prior().mean_and_covariance()
-

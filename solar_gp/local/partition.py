@@ -135,7 +135,9 @@ class Partition:
         if num_dropped:
             logger.warning(
                 "dropped %d of %d inputs: the cap of %d local models is reached (on_cap='drop')",
-                num_dropped, num, max_models,
+                num_dropped,
+                num,
+                max_models,
             )
         return labels, Partition(centers[:k_used], counts[:k_used])
 

@@ -26,8 +26,18 @@ _BLOCK_SIZE = 2**16
 """Queries are evaluated in blocks of about this many kernel values, so intermediates stay in cache."""
 
 _STATE = (
-    "_centers", "_W", "_num_inducing", "_Z", "_woodbury_vector", "_woodbury_inv", "_noise_variance",
-    "_kern_variance", "_lengthscale", "_kernels", "_weighting", "_top_k",
+    "_centers",
+    "_W",
+    "_num_inducing",
+    "_Z",
+    "_woodbury_vector",
+    "_woodbury_inv",
+    "_noise_variance",
+    "_kern_variance",
+    "_lengthscale",
+    "_kernels",
+    "_weighting",
+    "_top_k",
 )
 """The pickled attributes."""
 
@@ -61,8 +71,19 @@ class PredictorSnapshot:
 
     __slots__ = _STATE + _DERIVED
 
-    def __init__(self, centers, W, Z, woodbury_vector, woodbury_inv, noise_variance, kernels, *,
-                 weighting="paper", top_k=None):
+    def __init__(
+        self,
+        centers,
+        W,
+        Z,
+        woodbury_vector,
+        woodbury_inv,
+        noise_variance,
+        kernels,
+        *,
+        weighting="paper",
+        top_k=None,
+    ):
         top_k = check_rule(weighting, top_k)
         centers = _check_inputs(centers, "centers")
         num_models, input_dim = centers.shape
@@ -114,13 +135,15 @@ class PredictorSnapshot:
         for m in models:
             _check_model(m)
         return cls(
-            centers, W,
+            centers,
+            W,
             Z=[m.Z for m in models],
             woodbury_vector=[m.posterior.woodbury_vector for m in models],
             woodbury_inv=[m.posterior.woodbury_inv for m in models],
             noise_variance=[m.likelihood.variance.item() for m in models],
             kernels=[m.kern for m in models],
-            weighting=weighting, top_k=top_k,
+            weighting=weighting,
+            top_k=top_k,
         )
 
     def predict(self, X):
@@ -275,7 +298,9 @@ class PredictorSnapshot:
         derived = {
             "_G": np.concatenate(rows),
             "_offset": np.concatenate(offsets),
-            "_HT": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2).transpose(0, 2, 1).copy(),
+            "_HT": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2)
+            .transpose(0, 2, 1)
+            .copy(),
             "_Kxx_noise": None if self._kernels is not None else self._kern_variance + self._noise_variance,
             "_floor_noise": VARIANCE_FLOOR + self._noise_variance,
         }

@@ -98,7 +98,8 @@ class TeleopResult:
         return {
             "first_pass_rmse": float(pass_rmse[0]),
             "last_train_pass_rmse": float(pass_rmse[self.num_train_passes - 1])
-            if self.num_train_passes else float("nan"),
+            if self.num_train_passes
+            else float("nan"),
             "frozen_rmse": float(pass_rmse[-1]) if self.frozen_pass else float("nan"),
             "max_error": float(self.errors.max()),
             "num_models": int(self.num_models[-1]),
@@ -106,7 +107,8 @@ class TeleopResult:
             "num_failed_updates": int(self.failed_update_steps.size),
             "median_predict_seconds": float(np.median(self.predict_seconds)),
             "median_update_seconds": float(np.median(self.update_seconds))
-            if self.update_seconds.size else float("nan"),
+            if self.update_seconds.size
+            else float("nan"),
         }
 
 
@@ -149,8 +151,16 @@ def run_teleop(
     _check_interface(model, robot)
     waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
     q0 = _check_start_pose(q0, robot)
-    _check_options(num_init, init_jitter_degrees, train_every, num_train_passes, frozen_pass,
-                   lowpass_coefficient, use_snapshot, rng)
+    _check_options(
+        num_init,
+        init_jitter_degrees,
+        train_every,
+        num_train_passes,
+        frozen_pass,
+        lowpass_coefficient,
+        use_snapshot,
+        rng,
+    )
 
     encoder = AngleEncoder(robot.num_joints)
     q_init = robot.jitter(q0, num_init, init_jitter_degrees, np.random.default_rng(rng))
@@ -168,8 +178,9 @@ def run_teleop(
     for pass_number in range(num_passes):
         training = pass_number < num_train_passes
         for x in waypoints:
-            q_current, predict_seconds[step] = _joint_command(trainer.predictor, encoder, robot, x, q_current,
-                                                              lowpass_coefficient)
+            q_current, predict_seconds[step] = _joint_command(
+                trainer.predictor, encoder, robot, x, q_current, lowpass_coefficient
+            )
             joint_commands[step] = q_current
             if training:
                 trainer.record(robot.fk(q_current), encoder.encode(q_current[np.newaxis, :]))
@@ -199,13 +210,22 @@ def run_teleop(
         frozen_pass=bool(frozen_pass),
         inducing_inputs=_inducing_inputs(model),
     )
-    logger.info("teleoperation done: pass RMSE %s m, %d model(s)",
-                np.array2string(result.pass_rmse, precision=4), model.num_models)
+    logger.info(
+        "teleoperation done: pass RMSE %s m, %d model(s)",
+        np.array2string(result.pass_rmse, precision=4),
+        model.num_models,
+    )
     return result
 
 
-def _joint_command(predictor, encoder: AngleEncoder, robot: Arm, x: np.ndarray, q_previous: np.ndarray,
-                   lowpass_coefficient: float | None) -> tuple[np.ndarray, float]:
+def _joint_command(
+    predictor,
+    encoder: AngleEncoder,
+    robot: Arm,
+    x: np.ndarray,
+    q_previous: np.ndarray,
+    lowpass_coefficient: float | None,
+) -> tuple[np.ndarray, float]:
     """The joint angles [n] sent for the command x: [d] (predicted, decoded, filtered, clipped).
 
     :returns: the angles and the duration of the predict call [s].
@@ -257,13 +277,19 @@ class _Trainer:
             self.model.update(np.vstack(self._inputs), np.vstack(self._outputs))
         except UPDATE_ERRORS as err:
             self.failed_update_steps.append(step)
-            logger.warning("update at step %d failed (%s: %s); keeping its %d pair(s) for the next update",
-                           step, type(err).__name__, err, self.num_buffered)
+            logger.warning(
+                "update at step %d failed (%s: %s); keeping its %d pair(s) for the next update",
+                step,
+                type(err).__name__,
+                err,
+                self.num_buffered,
+            )
             return
         self.update_seconds.append(time.perf_counter() - start)
         self.update_steps.append(step)
-        logger.debug("update at step %d: %d pair(s) in %.3f s", step, self.num_buffered,
-                     self.update_seconds[-1])
+        logger.debug(
+            "update at step %d: %d pair(s) in %.3f s", step, self.num_buffered, self.update_seconds[-1]
+        )
         self._inputs.clear()
         self._outputs.clear()
         if self.model.num_models > num_models_before:
@@ -283,7 +309,9 @@ def _inducing_inputs(model) -> tuple[np.ndarray, ...]:
 
 
 def _check_interface(model, robot) -> None:
-    missing = [name for name in ("initialize", "update", "predict") if not callable(getattr(model, name, None))]
+    missing = [
+        name for name in ("initialize", "update", "predict") if not callable(getattr(model, name, None))
+    ]
     if missing:
         raise TypeError(f"model must be a streaming regressor; {type(model).__name__} lacks {missing}")
     if not isinstance(robot, Arm):
@@ -304,8 +332,16 @@ def _check_start_pose(q0, robot: Arm) -> np.ndarray:
     return q0
 
 
-def _check_options(num_init, init_jitter_degrees, train_every, num_train_passes, frozen_pass,
-                   lowpass_coefficient, use_snapshot, rng) -> None:
+def _check_options(
+    num_init,
+    init_jitter_degrees,
+    train_every,
+    num_train_passes,
+    frozen_pass,
+    lowpass_coefficient,
+    use_snapshot,
+    rng,
+) -> None:
     """Raise a ``ValueError`` naming the first of :func:`run_teleop`'s options that is invalid."""
     _check_count(num_init, "num_init", minimum=1)
     if not _is_real(init_jitter_degrees) or not 0 <= init_jitter_degrees < np.inf:
@@ -315,8 +351,9 @@ def _check_options(num_init, init_jitter_degrees, train_every, num_train_passes,
     _check_flag(frozen_pass, "frozen_pass")
     if num_train_passes == 0 and not frozen_pass:
         raise ValueError("num_train_passes is 0 and frozen_pass is False: there is no pass to run")
-    if lowpass_coefficient is not None and not (_is_real(lowpass_coefficient)
-                                                and 0.0 < lowpass_coefficient <= 1.0):
+    if lowpass_coefficient is not None and not (
+        _is_real(lowpass_coefficient) and 0.0 < lowpass_coefficient <= 1.0
+    ):
         raise ValueError(f"lowpass_coefficient must lie in (0, 1] or be None, got {lowpass_coefficient!r}")
     _check_flag(use_snapshot, "use_snapshot")
     is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
