@@ -15,7 +15,7 @@ from pathlib import Path
 
 from solar_gp.experiment.config import load_config
 from solar_gp.experiment.plots import plot_teleop_paths
-from solar_gp.experiment.runner import ModelConfig, TeleopConfig, run_case, shrunk
+from solar_gp.experiment.runner import ModelConfig, TeleopConfig, shrunk
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -98,10 +98,10 @@ def main() -> None:
                     f"{cell(table, key, 'frozen_rmse')} {cell(table, key, 'median_update_seconds', digits=2)}"
                 )
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
-    first = {case.name: run_case(case, case.seeds[0]) for case in cases} if not args.shrink else {}
-    if first:
-        figure = plot_teleop_paths(first, args.out / "fig4_paths.png")
-        print(f"\nwrote {figure}")
+    first = [r for r in records for case in cases
+             if (r["case"], r["model"], r["seed"]) == (case.name, case.model.name, case.seeds[0])]
+    figure = plot_teleop_paths(first, args.out / "fig4_paths.png")
+    print(f"\nwrote {figure}")
 
 
 if __name__ == "__main__":

@@ -46,34 +46,33 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
-def plot_teleop_paths(results: dict, path: str | Path) -> Path:
-    """Fig. 4: per case, the commanded path and the traced one in the frozen pass, inducing inputs per model.
+def plot_teleop_paths(records: list[dict], path: str | Path) -> Path:
+    """Fig. 4: per case, the commanded path and the traced one in the last pass, inducing inputs per model.
 
-    :param results: case name -> :class:`~solar_gp.teleop.TeleopResult` (2-D or 3-D workspaces).
+    :param records: run records of :func:`solar_gp.experiment.sweep.execute` (2-D or 3-D workspaces).
     :param path: where to write the PNG.
     """
-    fig = plt.figure(figsize=(4 * len(results), 4))
-    for i, (name, result) in enumerate(results.items()):
-        last = result.pass_index == result.pass_index.max()
-        targets, reached = result.targets[last], result.reached[last]
+    fig = plt.figure(figsize=(4 * len(records), 4))
+    for i, record in enumerate(records):
+        targets, reached = (np.asarray(record["last_pass"][key]) for key in ("targets", "reached"))
+        inducing = [np.asarray(Z) for Z in record["inducing_inputs"]]
         three_d = targets.shape[1] == 3
-        axis = fig.add_subplot(1, len(results), i + 1, projection="3d" if three_d else None)
+        axis = fig.add_subplot(1, len(records), i + 1, projection="3d" if three_d else None)
         axis.plot(*targets.T, "b-", linewidth=1.2, label="commanded")
-        axis.plot(*reached.T, "-", color="tab:orange", linewidth=1.0, label="traced (frozen pass)")
-        colours = plt.cm.tab10(np.arange(len(result.inducing_inputs)) % 10)
-        for colour, Z in zip(colours, result.inducing_inputs):
+        axis.plot(*reached.T, "-", color="tab:orange", linewidth=1.0, label="traced (last pass)")
+        colours = plt.cm.tab10(np.arange(len(inducing)) % 10)
+        for colour, Z in zip(colours, inducing):
             axis.plot(*Z.T, "o", color=colour, markersize=3)
-        num_models = len(result.inducing_inputs)
+        num_models = len(inducing)
         axis.set_title(
-            f"{name}: RMSE {result.pass_rmse[-1] * 1000:.1f} mm, {num_models} model"
+            f"{record['case']}: RMSE {record['pass_rmse'][-1] * 1000:.1f} mm, {num_models} model"
             f"{'s' if num_models != 1 else ''}",
             fontsize=9,
         )
         low, high = targets.min(axis=0), targets.max(axis=0)
         margin = 0.5 * (high - low).max()
-        for set_limits, lo, hi in zip(
-            (axis.set_xlim, axis.set_ylim, getattr(axis, "set_zlim", None)), low, high
-        ):
+        setters = (axis.set_xlim, axis.set_ylim, getattr(axis, "set_zlim", None))
+        for set_limits, lo, hi in zip(setters, low, high):
             set_limits(lo - margin, hi + margin)
         if not three_d:
             axis.set_aspect("equal")

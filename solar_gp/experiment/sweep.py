@@ -47,12 +47,15 @@ def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[R
 def execute(run: Run, out: Path) -> dict:
     """Run one triple, write its JSON (summary, per-pass RMSE, config) and return the record."""
     result = run_case(run.case, run.seed, run.model)
+    frozen = result.pass_index == result.pass_index.max()
     record = {
         "case": run.case.name,
         "model": run.model.name,
         "seed": run.seed,
         "summary": result.summary(),
         "pass_rmse": result.pass_rmse.tolist(),
+        "last_pass": {"targets": result.targets[frozen].tolist(), "reached": result.reached[frozen].tolist()},
+        "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
         "config": to_mapping(run.case),
         "model_config": to_mapping(run.model),
     }
