@@ -9,6 +9,10 @@ likelihood bound, gradient dict) plus the pieces needed to hand the posterior on
 
 With no prior (or ``M_a = 0``) the bound is Titsias' SGPR bound. Only Cholesky factors and triangular
 solves enter the bound; explicit inverses appear only in the gradients. Cost O(N M_b^2 + M_b^3 + M_a^3).
+
+The kernel is evaluated on the stacked inducing inputs ``U = [Z; Z_a]`` once, and the gradients of its
+three blocks (Kbb, Kba, Kaa) go back to GPy as one [M_b + M_a, M_b + M_a] matrix ``dL_dKuu`` (upper
+right block dL/dKba, lower left zero): a GPy kernel call costs far more than its arithmetic here.
 """
 
 from __future__ import annotations
@@ -33,14 +37,6 @@ class Handoff(NamedTuple):
     eta: np.ndarray  # [M_b, R]  Kbb^-1 c
 
 
-class _OldInducing(NamedTuple):
-    """The a-terms of the bound: old inducing inputs under the current hyperparameters."""
-
-    Kba: np.ndarray  # [M_b, M_a]
-    Kaa: np.ndarray  # [M_a, M_a]  K(Z_a, Z_a) + jitter I, current hyperparameters
-    P: np.ndarray  # [M_b, M_a]  Lb^-1 Kba
-
-
 def streaming_vfe(
     kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood, prior: StreamingPrior | None = None
 ):
@@ -52,14 +48,17 @@ def streaming_vfe(
     :param Z: [M_b, d] new inducing inputs.
     :param likelihood: a ``GPy.likelihoods.Gaussian``.
     :param prior: the old posterior summary, or None for the first batch.
-    :returns: ``(posterior, log_marginal, grad_dict, handoff)``; ``grad_dict`` holds ``dL_dKbb``,
-        ``dL_dKbf``, ``dL_dKdiag``, ``dL_dKba``, ``dL_dKaa`` and ``dL_dthetaL``.
+    :returns: ``(posterior, log_marginal, grad_dict, handoff)``; ``grad_dict`` holds ``dL_dKuu`` (for
+        ``K(U)``, ``U = [Z; Z_a]``, or ``U = Z`` with no old inducing inputs), ``dL_dKbf``, ``dL_dKdiag``
+        and ``dL_dthetaL``.
     """
     N, R = Y.shape
     s2 = likelihood.variance.item()
     has_old = prior is not None and prior.num_inducing > 0
 
-    Kbb = linalg.add_jitter(kern.K(Z))  # [M_b, M_b]
+    M = Z.shape[0]
+    Kuu = kern.K(np.vstack([Z, prior.Z]) if has_old else Z)  # [M_b + M_a, M_b + M_a]
+    Kbb = linalg.add_jitter(Kuu[:M, :M])  # [M_b, M_b]
     Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")
     Kbf = kern.K(Z, X)  # [M_b, N]
     Kff_diag = kern.Kdiag(X)  # [N]
@@ -67,13 +66,14 @@ def streaming_vfe(
     Phi_w = A @ A.T / s2  # [M_b, M_b]  Lb^-1 Phi Lb^-T
     c = Kbf @ Y / s2  # [M_b, R]
     if has_old:
-        Kba = kern.K(Z, prior.Z)
-        old = _OldInducing(Kba=Kba, Kaa=linalg.add_jitter(kern.K(prior.Z)), P=linalg.solve_lower(Lb, Kba))
-        PDP = old.P @ prior.Delta @ old.P.T  # [M_b, M_b]  Lb^-1 Kba Delta Kab Lb^-T
+        Kba = Kuu[:M, M:]  # [M_b, M_a]
+        Kaa = linalg.add_jitter(Kuu[M:, M:])  # [M_a, M_a]  current hyperparameters
+        P = linalg.solve_lower(Lb, Kba)  # [M_b, M_a]
+        PDP = P @ prior.Delta @ P.T  # [M_b, M_b]  Lb^-1 Kba Delta Kab Lb^-T
         Phi_w = Phi_w + PDP
         c = c + Kba @ prior.eta
     Phi_w = linalg.symmetrize(Phi_w)
-    LD = linalg.cholesky(np.eye(Z.shape[0]) + Phi_w, "D = I + Lb^-1 Phi Lb^-T")
+    LD = linalg.cholesky(np.eye(M) + Phi_w, "D = I + Lb^-1 Phi Lb^-T")
     v = linalg.solve_lower(LD, linalg.solve_lower(Lb, c))  # [M_b, R]
     alpha = linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(LD, v))  # [M_b, R]  T^-1 c
 
@@ -86,7 +86,7 @@ def streaming_vfe(
         - 0.5 * R * trace_Kff_minus_Qff / s2
     )
     if has_old:
-        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * old.Kaa)) - float(np.trace(PDP)))
+        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * Kaa)) - float(np.trace(PDP)))
         log_marginal += prior.constant
 
     Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
@@ -99,16 +99,18 @@ def streaming_vfe(
     H = 2.0 * G + R * Kbb_inv
     residual = Y - Kbf.T @ alpha  # [N, R]
     trace_Tinv_KbfKfb = float(np.sum(linalg.solve_lower(LD, A) ** 2))
+    dL_dKuu = np.zeros_like(Kuu)
+    dL_dKuu[:M, :M] = linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next)
+    if has_old:
+        dL_dKuu[:M, M:] = H @ Kba @ prior.Delta + alpha @ prior.eta.T  # dL/dKba
+        dL_dKuu[M:, M:] = -0.5 * R * prior.Delta  # dL/dKaa
     grad_dict = {
-        "dL_dKbb": linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next),
+        "dL_dKuu": dL_dKuu,
         "dL_dKbf": (H @ Kbf + alpha @ Y.T) / s2,
         "dL_dKdiag": np.full(N, -0.5 * R / s2),
         "dL_dthetaL": -0.5 * N * R / s2
         + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
     }
-    if has_old:
-        grad_dict["dL_dKba"] = H @ old.Kba @ prior.Delta + alpha @ prior.eta.T
-        grad_dict["dL_dKaa"] = -0.5 * R * prior.Delta
 
     posterior = Posterior(
         woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv), woodbury_vector=alpha, K=Kbb, K_chol=Lb

@@ -70,22 +70,18 @@ class OSGPR(SparseGP):
         g = self.grad_dict
         self.likelihood.update_gradients(g["dL_dthetaL"])
         Z = self.Z.values
-        z_blocks = [(g["dL_dKbb"], None)]  # (dL/dK(Z, X2), X2)
-        if self.num_data > 0:
-            z_blocks.append((g["dL_dKbf"], self.X))
-        kern_blocks = [(dL_dK, Z, X2) for dL_dK, X2 in z_blocks]
-        if "dL_dKba" in g:
-            z_blocks.append((g["dL_dKba"], self.prior.Z))
-            kern_blocks += [(g["dL_dKba"], Z, self.prior.Z), (g["dL_dKaa"], self.prior.Z, None)]
-        kern_gradient = np.zeros(self.kern.size)
+        U = np.vstack([Z, self.prior.Z]) if self.num_old_inducing > 0 else Z
+        self.kern.update_gradients_full(g["dL_dKuu"], U)
+        kern_gradient = self.kern.gradient.copy()
+        Z_gradient = self.kern.gradients_X(g["dL_dKuu"], U)[: Z.shape[0]]
         if self.num_data > 0:
             self.kern.update_gradients_diag(g["dL_dKdiag"], self.X)
             kern_gradient += self.kern.gradient
-        for dL_dK, X1, X2 in kern_blocks:
-            self.kern.update_gradients_full(dL_dK, X1, X2)
+            self.kern.update_gradients_full(g["dL_dKbf"], Z, self.X)
             kern_gradient += self.kern.gradient
+            Z_gradient += self.kern.gradients_X(g["dL_dKbf"], Z, self.X)
         self.kern.gradient = kern_gradient
-        self.Z.gradient = sum(self.kern.gradients_X(dL_dK, Z, X2) for dL_dK, X2 in z_blocks)
+        self.Z.gradient = Z_gradient
 
     @single_threaded
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
