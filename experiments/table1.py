@@ -1,7 +1,7 @@
 """Table I and Fig. 4: sequential teleoperation of n-link arms, SolarGP and the baselines.
 
     python experiments/table1.py [--cases pentagon spiral ...] [--no-baselines] [--jobs 2]
-                                 [--out results/table1] [--force] [--shrink]
+                                 [--out results/table1] [--force] [--shrink] [--set KEY=VALUE ...]
 
 Runs every case of configs/table1/ over its seeds (3 by default), stores each run under --out (a run
 already stored is not run again: delete it or pass --force), prints the paper's figures beside ours
@@ -12,6 +12,8 @@ import argparse
 import logging
 from dataclasses import replace
 from pathlib import Path
+
+import yaml
 
 from solar_gp.experiment.config import load_config
 from solar_gp.experiment.plots import plot_teleop_paths
@@ -62,6 +64,13 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "table1")
     parser.add_argument("--force", action="store_true", help="rerun runs already stored")
     parser.add_argument("--seeds", nargs="+", type=int, help="override every case's seeds")
+    parser.add_argument(
+        "--set",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override SolarGP options of every case, e.g. --set w_gen=0.98 weighting=precision",
+    )
     parser.add_argument("--shrink", action="store_true", help="a quick smoke run: small paths, one seed")
     parser.add_argument("-v", "--verbose", action="store_true")
     args = parser.parse_args()
@@ -69,6 +78,14 @@ def main() -> None:
     cases = [load_config(TeleopConfig, ROOT / "configs" / "table1" / f"{name}.yaml") for name in args.cases]
     cases = [shrunk(case) if args.shrink else case for case in cases]
     cases = [replace(case, seeds=tuple(args.seeds)) if args.seeds else case for case in cases]
+    if args.set:
+        overrides = dict(item.split("=", 1) for item in args.set)
+        overrides = {key: yaml.safe_load(value) for key, value in overrides.items()}
+        label = "solar " + " ".join(f"{key}={value}" for key, value in overrides.items())
+        cases = [
+            replace(case, model=replace(case.model, params={**case.model.params, **overrides}, label=label))
+            for case in cases
+        ]
     cases = [case if args.no_baselines else with_baselines(case) for case in cases]
     records = execute_all(runs_of(cases), args.out, n_jobs=args.jobs, force=args.force)
     table = summarize(records)
@@ -98,8 +115,12 @@ def main() -> None:
                     f"{cell(table, key, 'frozen_rmse')} {cell(table, key, 'median_update_seconds', digits=2)}"
                 )
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
-    first = [r for r in records for case in cases
-             if (r["case"], r["model"], r["seed"]) == (case.name, case.model.name, case.seeds[0])]
+    first = [
+        r
+        for r in records
+        for case in cases
+        if (r["case"], r["model"], r["seed"]) == (case.name, case.model.name, case.seeds[0])
+    ]
     figure = plot_teleop_paths(first, args.out / "fig4_paths.png")
     print(f"\nwrote {figure}")
 

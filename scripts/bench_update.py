@@ -1,9 +1,9 @@
-"""Training cost against data seen: SolarGP's update time after 500 and after 5,000 pairs.
+"""Training cost against data seen: SolarGP's update time after 500, 5,000 and 20,000 pairs.
 
 An OSGPR update sees only its new batch and the frozen summary of the old posterior, so its cost must
 not grow with the pairs seen before. Titsias' SGPR retrained on all data so far is timed beside it.
 
-    python scripts/bench_update.py [--batch 10] [--repeats 5] [--max-iters 50]
+    python scripts/bench_update.py [--batch 10] [--repeats 5] [--max-iters 50] [--pairs 500 5000 20000]
 """
 
 import argparse
@@ -52,13 +52,14 @@ def main():
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--max-iters", type=int, default=50)
     parser.add_argument("--inducing", type=int, default=25)
+    parser.add_argument("--pairs", type=int, nargs="+", default=[500, 5000, 20000], help="pairs seen first")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     solar = SolarGP(args.inducing, 0.5, max_iters=args.max_iters, seed=0)
     solar.initialize(*stream(rng, 100))
     seen, X_all, Y_all = 100, [], []
     rows = []
-    for target in (500, 5000):
+    for target in args.pairs:
         while seen < target:
             X, Y = stream(rng, min(250, target - seen))
             solar.update(X, Y)
@@ -76,7 +77,11 @@ def main():
     print(f"{'pairs seen':>10s} {'models':>7s} {'SolarGP update [s]':>19s} {'SGPR refit [s]':>15s}")
     for seen_, models, median, sgpr in rows:
         print(f"{seen_:10d} {models:7d} {median:19.3f} {sgpr:15.3f}")
-    print(f"ratio 5000/500: SolarGP {rows[1][2] / rows[0][2]:.2f}, SGPR {rows[1][3] / rows[0][3]:.2f}")
+    first, last = rows[0], rows[-1]
+    print(
+        f"ratio {last[0]}/{first[0]} pairs: SolarGP {last[2] / first[2]:.2f}, "
+        f"SGPR refit {last[3] / first[3]:.2f}"
+    )
 
 
 if __name__ == "__main__":
