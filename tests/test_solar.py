@@ -269,6 +269,11 @@ def test_failure_during_training_leaves_the_model_as_it_was(monkeypatch):
         solar.update(*sine_batch(1.0, 5.0, n=20, seed=7))
     assert calls[0] == "base"
     assert_same_state(before, state_of(solar))
+    monkeypatch.undo()
+    twin = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 2)
+    for model in (solar, twin):
+        model.update(*sine_batch(1.0, 5.0, n=20, seed=7))
+    assert_same_state(state_of(twin), state_of(solar))
 
 
 def test_bad_initialize_input():

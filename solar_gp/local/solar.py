@@ -8,6 +8,7 @@ an update costs the same however many pairs came before.
 
 from __future__ import annotations
 
+import copy
 import logging
 from dataclasses import dataclass
 
@@ -36,6 +37,7 @@ class _State:
     local: tuple[OSGPR, ...]
     partition: Partition
     num_dropped: int
+    rng: np.random.Generator  # advanced by this state's choices of inducing inputs
 
 
 class SolarGP:
@@ -116,7 +118,7 @@ class SolarGP:
         self.inducing_refresh = float(inducing_refresh)
         self.max_iters = int(max_iters)
         self.noise_variance = float(noise_variance)
-        self._rng = np.random.default_rng(seed)
+        self.seed = seed
         self._state: _State | None = None
 
     # ------------------------------------------------------------------ learning
@@ -135,8 +137,9 @@ class SolarGP:
         if kernel.input_dim != X.shape[1]:
             raise ValueError(f"kernel has input_dim {kernel.input_dim} but X has {X.shape[1]} columns")
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
+        rng = np.random.default_rng(self.seed)
         first = self._optimized(
-            OSGPR(X, Y, kernel, self._subset(X, self.num_inducing), likelihood=likelihood, name="local_0")
+            OSGPR(X, Y, kernel, _subset(X, self.num_inducing, rng), likelihood=likelihood, name="local_0")
         )
         base = (
             first.copy()
@@ -146,14 +149,14 @@ class SolarGP:
                     X,
                     Y,
                     first.kern.copy(),
-                    self._subset(X, self.base_inducing),
+                    _subset(X, self.base_inducing, rng),
                     likelihood=first.likelihood.copy(),
                 )
             )
         )
         base.name = "base"
         partition = Partition(centers=X.mean(axis=0, keepdims=True), counts=[X.shape[0]])
-        self._state = _State(base=base, local=(first,), partition=partition, num_dropped=0)
+        self._state = _State(base=base, local=(first,), partition=partition, num_dropped=0, rng=rng)
         logger.info(
             "initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing, self.base_inducing
         )
@@ -174,8 +177,9 @@ class SolarGP:
         X = as_matrix(X, "X", columns=self.input_dim)
         Y = as_matrix(Y, "Y", columns=self.output_dim)
         matching_rows(X, Y)
+        rng = copy.deepcopy(state.rng)
         base = self._optimized(
-            state.base.update(X, Y, Z=self._next_inducing(state.base, X, self.base_inducing))
+            state.base.update(X, Y, Z=self._next_inducing(state.base, X, self.base_inducing, rng))
         )
         labels, partition = state.partition.assign(
             X, _metric(base.kern), self.w_gen, max_models=self.max_models, on_cap=self.on_cap
@@ -185,10 +189,10 @@ class SolarGP:
             Xk, Yk = X[labels == k], Y[labels == k]
             if k < len(state.local):
                 local[k] = self._optimized(
-                    local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk, self.num_inducing))
+                    local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk, self.num_inducing, rng))
                 )
             else:
-                local.append(self._new_local(base, Xk, Yk, k))
+                local.append(self._new_local(base, Xk, Yk, k, rng))
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
@@ -197,11 +201,12 @@ class SolarGP:
             local=tuple(local),
             partition=partition,
             num_dropped=state.num_dropped + int(np.sum(labels < 0)),
+            rng=rng,
         )
 
-    def _new_local(self, base: OSGPR, X, Y, k: int) -> OSGPR:
+    def _new_local(self, base: OSGPR, X, Y, k: int, rng: np.random.Generator) -> OSGPR:
         """A new local model k for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3)."""
-        Z = self._subset(X, self.num_inducing)
+        Z = _subset(X, self.num_inducing, rng)
         if self.new_model_seeding == "posterior":
             closest = np.argsort(np.sum((base.Z.values - X.mean(axis=0)) ** 2, axis=1))
             model = base.update(
@@ -216,19 +221,15 @@ class SolarGP:
         train(model, self.max_iters)
         return model
 
-    def _subset(self, X: np.ndarray, M: int) -> np.ndarray:
-        """min(M, N) distinct rows of X, chosen at random: initial inducing inputs."""
-        return X[self._rng.choice(X.shape[0], min(M, X.shape[0]), replace=False)].copy()
-
-    def _next_inducing(self, model: OSGPR, X: np.ndarray, M: int) -> np.ndarray:
+    def _next_inducing(self, model: OSGPR, X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:
         """Inducing inputs for the next model: the previous ones, grown towards M and refreshed from X."""
         Z = model.Z.values.copy()
-        order = self._rng.permutation(X.shape[0])
+        order = rng.permutation(X.shape[0])
         num_grow = min(max(M - Z.shape[0], 0), X.shape[0])
         Z = np.vstack([Z, X[order[:num_grow]]])
         num_refresh = min(int(round(self.inducing_refresh * Z.shape[0])), X.shape[0] - num_grow)
         if num_refresh:
-            Z[self._rng.choice(Z.shape[0], num_refresh, replace=False)] = X[
+            Z[rng.choice(Z.shape[0], num_refresh, replace=False)] = X[
                 order[num_grow : num_grow + num_refresh]
             ]
         return Z
@@ -310,6 +311,11 @@ class SolarGP:
     def output_dim(self) -> int:
         """R."""
         return self._require_state().base.output_dim
+
+
+def _subset(X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:
+    """min(M, N) distinct rows of X, chosen at random: initial inducing inputs."""
+    return X[rng.choice(X.shape[0], min(M, X.shape[0]), replace=False)].copy()
 
 
 def _metric(kern) -> np.ndarray:
