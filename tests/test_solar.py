@@ -121,7 +121,9 @@ def test_growing_domain_spawns_models_and_keeps_old_regions():
 
 
 def test_new_local_models_grow_their_inducing_inputs_to_m():
-    solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar = SolarGP(
+        num_inducing=6, w_gen=0.5, new_model_seeding="hyperparameters", max_iters=MAX_ITERS, seed=0
+    )
     solar.initialize(*sine_batch(0.0, 1.0, n=20))
     far = solar.centers[0] + 10.0 / np.sqrt(solar.W)
     solar.update(np.vstack([far, far + 0.01])[:, :], np.zeros((2, 2)))
@@ -139,6 +141,7 @@ def test_both_seeding_rules_open_working_models(seeding):
     )
     new = solar.local_models[-1]
     assert (new.prior is not None) == (seeding == "posterior")
+    assert new.Z.shape[0] == 8
     Xs = np.linspace(4.5, 6.0, 20)[:, None]
     assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
 

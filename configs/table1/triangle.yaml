@@ -8,7 +8,9 @@ trajectory:
   num_points: 100
   centre_offset: [0.0, 0.0, 0.2]
   params: {radius: 0.2, normal: [0.0, 1.0, 0.0], rotation: 1.5707963267948966}
-model: {kind: solar, params: {num_inducing: 30, w_gen: 0.8}}
+# w_gen 0.98 opens about as many local models as the paper reports; at 0.8 the base model's long
+# lengthscales open none beyond the first on these paths (README, "Measured choices").
+model: {kind: solar, params: {num_inducing: 30, w_gen: 0.98}}
 loop: {num_init: 30, init_jitter_degrees: 5.0, train_every: 10, num_train_passes: 3}
 seeds: [0, 1, 2]
 paper: {rmse: 0.0091, num_models: 3, num_inducing: 30}

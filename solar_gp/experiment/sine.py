@@ -29,7 +29,7 @@ class GrowingSineConfig:
     noise: float = 0.05
     num_inducing: int = 10
     w_gen: float = 0.5
-    weighting: str = "paper"
+    weighting: str = "precision"
     max_iters: int = 100
     seed: int = 0
 

@@ -47,8 +47,11 @@ class SolarGP:
     :param w_gen: new-model threshold of §III-2: a pair opens a model when max_k w_k < w_gen (eq. 11).
     :param kernel: GPy kernel with a ``lengthscale`` (copied for every model); ``RBF(d, ARD=True)`` by
         default. Its lengthscales in the base model define the metric W.
-    :param weighting: mixture rule, one of :data:`solar_gp.local.mixture.WEIGHTING_RULES`; ``"paper"``
-        is eq. (17).
+    :param weighting: mixture rule, one of :data:`solar_gp.local.mixture.WEIGHTING_RULES`. The default
+        ``"precision"`` (``w_k / V_k`` over all models) replaces the paper's eq. (17) (``"paper"``,
+        ``w_k exp(-V_k)``), which barely separates a good model from a bad one when variances are small:
+        on the Table I cases with several local models eq. (17) was 2 to 200 times worse in the frozen
+        pass (``scripts/bench_local_choices.py``, README "Measured choices").
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
         would open a model goes to the nearest one (``on_cap="nearest"``), or is left out of every local
@@ -56,12 +59,14 @@ class SolarGP:
         code's behaviour, which it did silently); the base model learns it either way.
     :param on_cap: ``"nearest"`` or ``"drop"``, see ``max_models``.
     :param base_inducing: inducing inputs of the base model; ``num_inducing`` by default.
-    :param new_model_seeding: ``"hyperparameters"`` (default): a new local model takes the base model's
-        kernel and noise and starts a first-batch bound on its own pairs; ``"posterior"``: it also
-        inherits the base model's posterior as its streaming prior, as in the authors' code (their
-        reading of §III-3 "seed it with the current base model"). The base model is one sparse GP over
-        the whole path: it forgets earlier regions while its variance stays small, so a model seeded
-        with its posterior inherits those errors (measured in ``scripts/bench_seeding.py``).
+    :param new_model_seeding: the two readings of §III-3 "seed it with the current base model".
+        ``"posterior"`` (default, the authors' code): the new model takes the base model's posterior as
+        its streaming prior, and its hyperparameters; its inducing inputs are its first pairs, filled up
+        to M with the base model's nearest inducing inputs;
+        ``"hyperparameters"``: it takes only the base model's kernel and noise and starts a first-batch
+        bound on its own few pairs. On the Table I cases the posterior reading gave a better first pass
+        in every case and an equal or better frozen pass, and never failed where the other did (one
+        star run: 13 mm frozen), README "Measured choices".
     :param inducing_refresh: fraction of an updated model's inducing inputs replaced by new pairs
         before optimisation ("incorporating new data as part of the initial support points can help
         bias towards newer data", §III-3); 0 keeps the previous inducing inputs (the paper's "typically").
@@ -77,12 +82,12 @@ class SolarGP:
         w_gen: float = 0.8,
         *,
         kernel=None,
-        weighting: str = "paper",
+        weighting: str = "precision",
         top_k: int | None = None,
         max_models: int | None = None,
         on_cap: str = "nearest",
         base_inducing: int | None = None,
-        new_model_seeding: str = "hyperparameters",
+        new_model_seeding: str = "posterior",
         inducing_refresh: float = 0.0,
         max_iters: int = 200,
         noise_variance: float = 1e-2,
