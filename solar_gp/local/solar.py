@@ -50,7 +50,7 @@ class SolarGP:
     :param weighting: mixture rule, one of :data:`solar_gp.local.mixture.WEIGHTING_RULES`. The default
         ``"precision"`` (``w_k / V_k`` over all models) replaces the paper's eq. (17) (``"paper"``,
         ``w_k exp(-V_k)``), which barely separates a good model from a bad one when variances are small:
-        on the Table I cases with several local models eq. (17) was 2 to 200 times worse in the frozen
+        on the Table I cases with several local models eq. (17) was 1.7 to 230 times worse in the frozen
         pass (``scripts/bench_local_choices.py``, README "Measured choices").
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
