@@ -33,7 +33,7 @@ def parse_args():
     parser.add_argument("--outputs", type=int, default=8, help="output dimension R")
     parser.add_argument("--batch", type=int, default=1000, help="queries in the batched call")
     parser.add_argument("--repeats", type=int, default=20000, help="timed single-query calls")
-    parser.add_argument("--weighting", choices=WEIGHTING_RULES, default="paper")
+    parser.add_argument("--weighting", choices=WEIGHTING_RULES, default="precision")
     parser.add_argument("--seed", type=int, default=0)
     return parser.parse_args()
 

@@ -66,7 +66,7 @@ class SolarGP:
         ``"hyperparameters"``: it takes only the base model's kernel and noise and starts a first-batch
         bound on its own few pairs. On the Table I cases the posterior reading gave the better first
         pass in all six (circle 9.6 against 17.8 mm), a frozen pass better in three and worse in three
-        (all under 0.5 mm), and no failure like the 13 mm frozen pass of hyperparameter-only seeding on
+        (all under 0.5 mm), and no failure like the 38 mm frozen pass of hyperparameter-only seeding on
         one star seed (README, "Measured choices").
     :param inducing_refresh: fraction of an updated model's inducing inputs replaced by new pairs
         before optimisation ("incorporating new data as part of the initial support points can help
