@@ -47,7 +47,7 @@ def with_baselines(case: TeleopConfig) -> TeleopConfig:
     )
 
 
-def cell(table, key, metric, scale=1.0, digits=4):
+def cell(table, key, metric, scale=1000.0, digits=2):
     if key not in table:
         return "-"
     mean, std = table[key][metric]
@@ -90,30 +90,29 @@ def main() -> None:
     records = execute_all(runs_of(cases), args.out, n_jobs=args.jobs, force=args.force)
     table = summarize(records)
 
-    print("Table I: RMSE [m] of the end-effector path, mean (std) over seeds")
+    print("Table I: RMSE [mm] of the end-effector path, mean (std) over seeds")
     print(
         f"{'case':9s} {'paper':>7s} {'first pass':>17s} {'last training':>17s} {'frozen':>17s} "
         f"{'models p/ours':>14s} {'sup pts':>8s}"
     )
     for case in cases:
         key = (case.name, case.model.name)
-        models = f"{case.paper.num_models}/{cell(table, key, 'num_models', digits=1)}"
+        models = f"{case.paper.num_models}/{cell(table, key, 'num_models', scale=1.0, digits=1)}"
         print(
-            f"{case.name:9s} {case.paper.rmse:7.4f} {cell(table, key, 'first_pass_rmse'):>17s} "
+            f"{case.name:9s} {case.paper.rmse * 1000:7.2f} {cell(table, key, 'first_pass_rmse'):>17s} "
             f"{cell(table, key, 'last_train_pass_rmse'):>17s} {cell(table, key, 'frozen_rmse'):>17s} "
             f"{models:>14s} {case.model.params.get('num_inducing', '-'):>8}"
         )
     if not args.no_baselines:
-        print("\nFrozen-pass RMSE [m] and median update time [s], mean (std) over seeds")
+        print("\nFrozen-pass RMSE [mm] and median update time [s], mean (std) over seeds")
         names = [case.model.name] + [b.name for b in cases[0].baselines]
         print(f"{'case':9s} " + " ".join(f"{name:>30s}" for name in names))
         for case in cases:
             row = []
             for name in names:
                 key = (case.name, name)
-                row.append(
-                    f"{cell(table, key, 'frozen_rmse')} {cell(table, key, 'median_update_seconds', digits=2)}"
-                )
+                seconds = cell(table, key, "median_update_seconds", scale=1.0)
+                row.append(f"{cell(table, key, 'frozen_rmse')} {seconds}")
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
     first = [
         r
