@@ -21,7 +21,7 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "table1"
 CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
 STAR_FROZEN = pytest.mark.xfail(
     strict=True,
-    reason="measured at 94cd3f1: star frozen 0.61 mm against 0.53 mm in the last training pass (issue 4)",
+    reason="measured at 44bdd8d: star frozen 0.61 mm against 0.53 mm in the last training pass (issue 4)",
 )
 
 
@@ -42,7 +42,9 @@ def test_table1_frozen_pass_meets_the_paper(name):
 @pytest.mark.parametrize("name", [pytest.param(c, marks=STAR_FROZEN) if c == "star" else c for c in CASES])
 def test_table1_frozen_pass_no_worse_than_training(name):
     _, runs = summaries(name)
-    assert np.mean([s["frozen_rmse"] for s in runs]) <= np.mean([s["last_train_pass_rmse"] for s in runs]), runs
+    assert np.mean([s["frozen_rmse"] for s in runs]) <= np.mean([s["last_train_pass_rmse"] for s in runs]), (
+        runs
+    )
 
 
 def test_fig3_growing_sine_opens_local_models():
