@@ -30,7 +30,7 @@ import GPy
 import numpy as np
 
 from solar_gp.gp import linalg
-from solar_gp.gp.osgpr import OSGPR
+from solar_gp.gp.osgpr import OSGPR, next_inducing_inputs
 from solar_gp.gp.training import train
 from solar_gp.validation import as_matrix, matching_rows
 
@@ -216,20 +216,10 @@ class StreamingSparseGP(_SingleModel):
         return model
 
     def _next_state(self, X, Y, rng):
-        model = self._state.update(X, Y, Z=self._next_inducing(np.array(self._state.Z), X, rng))
+        Z = next_inducing_inputs(self._state.Z.values, X, self.num_inducing, self.new_inducing_fraction, rng)
+        model = self._state.update(X, Y, Z=Z)
         train(model, self.max_iters)
         return model
-
-    def _next_inducing(self, Z: np.ndarray, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Z: [M, d] topped up to num_inducing rows from X, then a fraction of its old rows replaced."""
-        fresh = X[rng.permutation(X.shape[0])]
-        num_old = Z.shape[0]
-        num_top_up = min(self.num_inducing - num_old, fresh.shape[0])
-        Z = np.vstack([Z, fresh[:num_top_up]])
-        fresh = fresh[num_top_up:]
-        num_replaced = min(round(self.new_inducing_fraction * Z.shape[0]), num_old, fresh.shape[0])
-        Z[rng.choice(num_old, num_replaced, replace=False)] = fresh[:num_replaced]
-        return Z
 
 
 class BatchSGPR(_SingleModel):

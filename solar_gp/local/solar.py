@@ -17,6 +17,7 @@ import numpy as np
 
 from ..gp import OSGPR
 from ..gp.linalg import single_threaded
+from ..gp.osgpr import next_inducing_inputs
 from ..gp.training import train
 from ..validation import as_matrix, matching_rows
 from .mixture import check_rule, mixture_predict
@@ -185,7 +186,13 @@ class SolarGP:
         matching_rows(X, Y)
         rng = copy.deepcopy(state.rng)
         base = self._optimized(
-            state.base.update(X, Y, Z=self._next_inducing(state.base, X, self.base_inducing, rng))
+            state.base.update(
+                X,
+                Y,
+                Z=next_inducing_inputs(
+                    state.base.Z.values, X, self.base_inducing, self.inducing_refresh, rng
+                ),
+            )
         )
         labels, partition = state.partition.assign(
             X, _metric(base.kern), self.w_gen, max_models=self.max_models, on_cap=self.on_cap
@@ -195,7 +202,13 @@ class SolarGP:
             Xk, Yk = X[labels == k], Y[labels == k]
             if k < len(state.local):
                 local[k] = self._optimized(
-                    local[k].update(Xk, Yk, Z=self._next_inducing(local[k], Xk, self.num_inducing, rng))
+                    local[k].update(
+                        Xk,
+                        Yk,
+                        Z=next_inducing_inputs(
+                            local[k].Z.values, Xk, self.num_inducing, self.inducing_refresh, rng
+                        ),
+                    )
                 )
             else:
                 local.append(self._new_local(base, Xk, Yk, k, rng))
@@ -226,19 +239,6 @@ class SolarGP:
     def _optimized(self, model: OSGPR) -> OSGPR:
         train(model, self.max_iters)
         return model
-
-    def _next_inducing(self, model: OSGPR, X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:
-        """Inducing inputs for the next model: the previous ones, grown towards M and refreshed from X."""
-        Z = model.Z.values.copy()
-        order = rng.permutation(X.shape[0])
-        num_grow = min(max(M - Z.shape[0], 0), X.shape[0])
-        Z = np.vstack([Z, X[order[:num_grow]]])
-        num_refresh = min(int(round(self.inducing_refresh * Z.shape[0])), X.shape[0] - num_grow)
-        if num_refresh:
-            Z[rng.choice(Z.shape[0], num_refresh, replace=False)] = X[
-                order[num_grow : num_grow + num_refresh]
-            ]
-        return Z
 
     # ------------------------------------------------------------------ prediction
 
