@@ -19,6 +19,10 @@ pytestmark = pytest.mark.slow
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "table1"
 CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
+NO_WORSE = 1.05
+"""Frozen pass at most 5 % above the last training pass: once learning has settled the two RMSEs agree
+to about 1-2 % and differ in sign from one process to another (pentagon: frozen 0.24 against 0.24 mm
+in one run, 0.239 against 0.236 mm in another), so "no worse" cannot be a strict inequality."""
 STAR_FROZEN = pytest.mark.xfail(
     strict=True,
     reason="measured at 44bdd8d: star frozen 0.61 mm against 0.53 mm in the last training pass (issue 4)",
@@ -42,9 +46,8 @@ def test_table1_frozen_pass_meets_the_paper(name):
 @pytest.mark.parametrize("name", [pytest.param(c, marks=STAR_FROZEN) if c == "star" else c for c in CASES])
 def test_table1_frozen_pass_no_worse_than_training(name):
     _, runs = summaries(name)
-    assert np.mean([s["frozen_rmse"] for s in runs]) <= np.mean([s["last_train_pass_rmse"] for s in runs]), (
-        runs
-    )
+    frozen = np.mean([s["frozen_rmse"] for s in runs])
+    assert frozen <= NO_WORSE * np.mean([s["last_train_pass_rmse"] for s in runs]), runs
 
 
 def test_fig3_growing_sine_opens_local_models():
