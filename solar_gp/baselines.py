@@ -32,7 +32,7 @@ import numpy as np
 from solar_gp.gp import linalg
 from solar_gp.gp.osgpr import OSGPR, next_inducing_inputs
 from solar_gp.gp.training import train
-from solar_gp.validation import as_matrix, matching_rows
+from solar_gp.validation import as_count, as_matrix, matching_rows
 
 logger = logging.getLogger(__name__)
 
@@ -49,12 +49,6 @@ def _as_pairs(X, Y, input_dim: int | None = None, output_dim: int | None = None)
     Y = as_matrix(Y, "Y", columns=output_dim).copy()
     matching_rows(X, Y)
     return X, Y
-
-
-def _check_positive_int(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _random_rows(X: np.ndarray, num_rows: int, rng: np.random.Generator) -> np.ndarray:
@@ -90,7 +84,7 @@ class _StreamingRegressor:
             raise TypeError(f"kernel must be a GPy kernel or None, got {type(kernel).__name__}")
         if not noise_variance > 0.0:
             raise ValueError(f"noise_variance must be positive, got {noise_variance!r}")
-        self.max_iters = _check_positive_int("max_iters", max_iters, minimum=0)
+        self.max_iters = as_count(max_iters, "max_iters", minimum=0)
         self.noise_variance = float(noise_variance)
         self._kernel_template = kernel
         self._rng = np.random.default_rng(seed)
@@ -204,7 +198,7 @@ class StreamingSparseGP(_SingleModel):
         seed: int | None = 0,
     ):
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance, seed=seed)
-        self.num_inducing = _check_positive_int("num_inducing", num_inducing)
+        self.num_inducing = as_count(num_inducing, "num_inducing")
         if not 0.0 <= new_inducing_fraction <= 1.0:
             raise ValueError(f"new_inducing_fraction must lie in [0, 1], got {new_inducing_fraction!r}")
         self.new_inducing_fraction = float(new_inducing_fraction)
@@ -246,7 +240,7 @@ class BatchSGPR(_SingleModel):
         seed: int | None = 0,
     ):
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance, seed=seed)
-        self.num_inducing = _check_positive_int("num_inducing", num_inducing)
+        self.num_inducing = as_count(num_inducing, "num_inducing")
 
     @property
     def num_data(self) -> int:
@@ -288,7 +282,7 @@ class ExactGP(_SingleModel):
         noise_variance: float = 1e-2,
     ):
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance)
-        self.max_points = _check_positive_int("max_points", max_points)
+        self.max_points = as_count(max_points, "max_points")
 
     @property
     def num_data(self) -> int:
@@ -389,9 +383,9 @@ class LocalGPR(_StreamingRegressor):
         if not 0.0 <= w_gen <= 1.0:
             raise ValueError(f"w_gen must lie in [0, 1], got {w_gen!r}")
         self.w_gen = float(w_gen)
-        self.max_points_per_model = _check_positive_int("max_points_per_model", max_points_per_model)
-        self.refresh_every = _check_positive_int("refresh_every", refresh_every, minimum=0)
-        self.num_nearest = None if num_nearest is None else _check_positive_int("num_nearest", num_nearest)
+        self.max_points_per_model = as_count(max_points_per_model, "max_points_per_model")
+        self.refresh_every = as_count(refresh_every, "refresh_every", minimum=0)
+        self.num_nearest = None if num_nearest is None else as_count(num_nearest, "num_nearest")
 
     @property
     def num_models(self) -> int:

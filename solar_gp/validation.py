@@ -29,6 +29,13 @@ def as_matrix(value, name: str, *, columns: int | None = None, allow_empty: bool
     return array
 
 
+def as_count(value, name: str, minimum: int = 1) -> int:
+    """``value`` as an int, or a ``ValueError`` unless it is an integer (not a bool) >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
 def matching_rows(X: np.ndarray, Y: np.ndarray, x_name: str = "X", y_name: str = "Y") -> None:
     """Raise a ``ValueError`` unless X and Y have the same number of rows."""
     if X.shape[0] != Y.shape[0]:

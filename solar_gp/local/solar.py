@@ -19,7 +19,7 @@ from ..gp import OSGPR
 from ..gp.linalg import single_threaded
 from ..gp.osgpr import next_inducing_inputs
 from ..gp.training import train
-from ..validation import as_matrix, matching_rows
+from ..validation import as_count, as_matrix, matching_rows
 from .mixture import check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
 from .snapshot import PredictorSnapshot
@@ -95,20 +95,20 @@ class SolarGP:
         noise_variance: float = 1e-2,
         seed: int | None = None,
     ):
-        _check_count(num_inducing, "num_inducing")
-        _check_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
+        as_count(num_inducing, "num_inducing")
+        as_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
         if not 0.0 <= w_gen <= 1.0:
             raise ValueError(f"w_gen must be in [0, 1], got {w_gen!r}")
         check_rule(weighting, top_k)
         if max_models is not None:
-            _check_count(max_models, "max_models")
+            as_count(max_models, "max_models")
         if on_cap not in CAP_POLICIES:
             raise ValueError(f"on_cap must be one of {CAP_POLICIES}, got {on_cap!r}")
         if new_model_seeding not in SEEDING_RULES:
             raise ValueError(f"new_model_seeding must be one of {SEEDING_RULES}, got {new_model_seeding!r}")
         if not 0.0 <= inducing_refresh <= 1.0:
             raise ValueError(f"inducing_refresh must be in [0, 1], got {inducing_refresh!r}")
-        _check_count(max_iters, "max_iters", minimum=0)
+        as_count(max_iters, "max_iters", minimum=0)
         if not noise_variance > 0:
             raise ValueError(f"noise_variance must be positive, got {noise_variance!r}")
         if kernel is not None:
@@ -332,8 +332,3 @@ def _metric(kern) -> np.ndarray:
             lengthscale = np.broadcast_to(np.asarray(part.lengthscale, dtype=float), (kern.input_dim,))
             return 1.0 / lengthscale**2
     raise ValueError(f"kernel {kern.name!r} has no lengthscale to define the metric W of eq. (11)")
-
-
-def _check_count(value, name: str, minimum: int = 1) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")

@@ -18,6 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..validation import as_count
+
 __all__ = ["Arm", "DHRow", "LockedJointArm", "PlanarArm", "SerialArm", "spatial_arm"]
 
 
@@ -36,12 +38,6 @@ def _finite_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} contains NaN or infinite values")
     return array
-
-
-def _check_count(value: int, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _default_limits(num_joints: int) -> NDArray[np.float64]:
@@ -128,7 +124,7 @@ class Arm(abc.ABC):
         q0 = _finite_array(q0, "q0")
         if q0.shape != (self.num_joints,):
             raise ValueError(f"q0 must have shape ({self.num_joints},), got {q0.shape}")
-        n = _check_count(n, "n", 1)
+        n = as_count(n, "n", 1)
         if not np.isfinite(degrees) or degrees < 0:
             raise ValueError(f"degrees must be finite and non-negative, got {degrees!r}")
         half_width = np.deg2rad(degrees)
@@ -342,7 +338,7 @@ def spatial_arm(
     :param limits: joint limits [rad], ``num_links x 2``; defaults to ``+/- pi``.
     :param name: a label; defaults to ``"spatial_<n>_link"``.
     """
-    num_links = _check_count(num_links, "num_links", 2)
+    num_links = as_count(num_links, "num_links", 2)
     if not np.isfinite(reach) or reach <= 0:
         raise ValueError(f"reach must be positive, got {reach!r}")
     link_length = reach / (num_links - 1)

@@ -19,6 +19,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..validation import as_count
+
 __all__ = [
     "TRAJECTORIES",
     "circle",
@@ -208,7 +210,7 @@ def setpoints(goals: ArrayLike, steps_per_goal: int = 1, *, interpolate: bool = 
         raise ValueError(f"goals must have shape (K, dim) with K >= 1, got {goals.shape}")
     if not np.all(np.isfinite(goals)):
         raise ValueError("goals contains NaN or infinite values")
-    steps_per_goal = _check_count(steps_per_goal, "steps_per_goal", 1)
+    steps_per_goal = as_count(steps_per_goal, "steps_per_goal", 1)
     if not interpolate:
         return np.repeat(goals, steps_per_goal, axis=0)
     if goals.shape[0] < 2:
@@ -253,14 +255,8 @@ def _check_positive(value: float, name: str) -> None:
         raise ValueError(f"{name} must be positive, got {value!r}")
 
 
-def _check_count(value: int, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _check_num_points(num_points: int) -> int:
-    return _check_count(num_points, "num_points", 2)
+    return as_count(num_points, "num_points", 2)
 
 
 def _as_centre(centre: ArrayLike) -> NDArray[np.float64]:

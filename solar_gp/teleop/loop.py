@@ -31,7 +31,7 @@ import numpy as np
 from ..encoding import AngleEncoder
 from ..metrics import rmse, tracking_errors
 from ..robots.kinematics import Arm
-from ..validation import as_matrix
+from ..validation import as_count, as_matrix
 
 __all__ = ["TeleopResult", "run_teleop"]
 
@@ -343,11 +343,11 @@ def _check_options(
     rng,
 ) -> None:
     """Raise a ``ValueError`` naming the first of :func:`run_teleop`'s options that is invalid."""
-    _check_count(num_init, "num_init", minimum=1)
+    as_count(num_init, "num_init", minimum=1)
     if not _is_real(init_jitter_degrees) or not 0 <= init_jitter_degrees < np.inf:
         raise ValueError(f"init_jitter_degrees must be finite and non-negative, got {init_jitter_degrees!r}")
-    _check_count(train_every, "train_every", minimum=1)
-    _check_count(num_train_passes, "num_train_passes", minimum=0)
+    as_count(train_every, "train_every", minimum=1)
+    as_count(num_train_passes, "num_train_passes", minimum=0)
     _check_flag(frozen_pass, "frozen_pass")
     if num_train_passes == 0 and not frozen_pass:
         raise ValueError("num_train_passes is 0 and frozen_pass is False: there is no pass to run")
@@ -359,11 +359,6 @@ def _check_options(
     is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
     if not (rng is None or is_seed or isinstance(rng, np.random.Generator)):
         raise ValueError(f"rng must be a numpy Generator, a non-negative integer seed or None, got {rng!r}")
-
-
-def _check_count(value, name: str, *, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
 
 
 def _is_real(value) -> bool:
