@@ -20,12 +20,13 @@ def as_matrix(value, name: str, *, columns: int | None = None, allow_empty: bool
     if array.ndim != 2:
         raise ValueError(f"{name} must be a 2-D array (rows x columns), got shape {array.shape}")
     if columns is not None and array.shape[1] != columns:
-        raise ValueError(f"{name} must have {columns} column(s), got shape {array.shape}")
+        plural = "" if columns == 1 else "s"
+        raise ValueError(f"{name} must have {columns} column{plural}, got shape {array.shape}")
     if array.shape[0] == 0 and not allow_empty:
         raise ValueError(f"{name} is empty (shape {array.shape}): at least one row is needed")
     if not np.all(np.isfinite(array)):
         bad = int(np.sum(~np.isfinite(array)))
-        raise ValueError(f"{name} contains {bad} NaN or infinite value(s)")
+        raise ValueError(f"{name} contains NaN or infinite values ({bad} of them)")
     return array
 
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import as_matrix
+
 logger = logging.getLogger(__name__)
 
 CAP_POLICIES = ("nearest", "drop")
@@ -28,8 +30,8 @@ def log_proximity(X, centers, W):
     :param W: the diagonal of the metric ``W`` (``1 / lengthscale**2`` of the base model), ``[d]``
     :returns: log proximities, ``[N, K]``
     """
-    X = _check_inputs(X, "X")
-    centers = _check_inputs(centers, "centers", input_dim=X.shape[1])
+    X = as_matrix(X, "X", allow_empty=True)
+    centers = as_matrix(centers, "centers", columns=X.shape[1], allow_empty=True)
     W = _check_metric(W, X.shape[1])
     diff = X[:, None, :] - centers[None, :, :]  # [N, K, d]
     return -0.5 * (diff * diff) @ W
@@ -112,7 +114,7 @@ class Partition:
         :returns: ``(labels, partition)``: the model index of each input (``-1`` if dropped), ``[N]``,
             and the new partition
         """
-        X = _check_inputs(X, "X", input_dim=self.input_dim)
+        X = as_matrix(X, "X", columns=self.input_dim, allow_empty=True)
         log_w_gen = _check_threshold(w_gen)
         W = _check_metric(W, self.input_dim)
         cap = _check_cap(max_models, on_cap)
@@ -154,17 +156,6 @@ class Partition:
         if not capped:
             return centers.shape[0]
         return nearest if on_cap == "nearest" else -1
-
-
-def _check_inputs(X, name, *, input_dim=None):
-    X = np.asarray(X, dtype=float)
-    if X.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D array [N, d], got shape {X.shape}")
-    if input_dim is not None and X.shape[1] != input_dim:
-        raise ValueError(f"{name} must have {input_dim} columns, got shape {X.shape}")
-    if not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return X
 
 
 def _check_metric(W, input_dim):

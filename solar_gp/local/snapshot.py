@@ -20,7 +20,8 @@ import GPy
 import numpy as np
 
 from solar_gp.local.mixture import VARIANCE_FLOOR, _moments, _weights, check_rule
-from solar_gp.local.partition import _check_inputs, _check_metric
+from solar_gp.local.partition import _check_metric
+from solar_gp.validation import as_matrix
 
 _BLOCK_SIZE = 2**16
 """Queries are evaluated in blocks of about this many kernel values, so intermediates stay in cache."""
@@ -85,7 +86,7 @@ class PredictorSnapshot:
         top_k=None,
     ):
         top_k = check_rule(weighting, top_k)
-        centers = _check_inputs(centers, "centers")
+        centers = as_matrix(centers, "centers", allow_empty=True)
         num_models, input_dim = centers.shape
         W = _check_metric(W, input_dim)
         Z, woodbury_vector, woodbury_inv = _check_posteriors(Z, woodbury_vector, woodbury_inv, centers)
