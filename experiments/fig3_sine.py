@@ -7,10 +7,13 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from solar_gp.experiment.config import load_config, to_mapping
 from solar_gp.experiment.plots import plot_growing_sine
 from solar_gp.experiment.sine import GrowingSineConfig, run_growing_sine
 from solar_gp.local.mixture import WEIGHTING_RULES, mixture_predict
+from solar_gp.metrics import rmse
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -30,16 +33,16 @@ def main() -> None:
         "inducing inputs"
     )
     print(f"{'model':28s} {'RMSE':>8s} {'train s':>8s}")
-    for name, rmse in result.rmse.items():
-        print(f"{name:28s} {rmse:8.4f} {result.seconds[name]:8.1f}")
-    truth = __import__("numpy").sin(result.X_test)
+    for name, error in result.rmse.items():
+        print(f"{name:28s} {error:8.4f} {result.seconds[name]:8.1f}")
+    truth = np.sin(result.X_test)
     rules = {}
     for rule in WEIGHTING_RULES:
         top_k = 2 if rule == "top_k" else None
         mean = mixture_predict(
             solar.local_models, solar.centers, solar.W, result.X_test, weighting=rule, top_k=top_k
         )[0]
-        rules[rule] = float(((mean - truth) ** 2).mean() ** 0.5)
+        rules[rule] = rmse(mean - truth)
         print(f"{'SOLAR-GP, weighting ' + rule:28s} {rules[rule]:8.4f}")
     figure = plot_growing_sine(result, out / "fig3_sine.png")
     out.mkdir(parents=True, exist_ok=True)

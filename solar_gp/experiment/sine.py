@@ -17,6 +17,7 @@ import numpy as np
 from ..gp import OSGPR
 from ..gp.training import train
 from ..local import SolarGP
+from ..metrics import rmse
 
 
 @dataclass(frozen=True)
@@ -112,5 +113,5 @@ def run_growing_sine(config: GrowingSineConfig = GrowingSineConfig()) -> Growing
         "SGPR (batch)": sgpr.predict(X_test)[0],
         "streaming SGP": chain.predict(X_test)[0],
     }
-    rmse = {name: float(np.sqrt(np.mean((mean - truth) ** 2))) for name, mean in predictions.items()}
-    return GrowingSineResult(config, X_all, Y_all, X_test, solar, sgpr, chain, rmse, seconds)
+    errors = {name: rmse(mean - truth) for name, mean in predictions.items()}
+    return GrowingSineResult(config, X_all, Y_all, X_test, solar, sgpr, chain, errors, seconds)
