@@ -9,6 +9,7 @@ from conftest import sine_data
 
 import solar_gp
 from solar_gp import OSGPR, StreamingPrior
+from solar_gp.gp.inference import KernelLayout
 
 
 def first_model(make_kernel, X, Y, M=6, noise=0.05, seed=1):
@@ -52,20 +53,38 @@ def central_difference_gradient(model, step=1e-5):
 
 
 @pytest.mark.parametrize("R", [1, 3])
-def test_checkgrad_first_second_and_third_batch(make_kernel, R):
-    batches = [sine_data(40, d=2, r=R, seed=s, low=-3 + s, high=s) for s in range(3)]
+@pytest.mark.parametrize("N", [6, 40])  # batches stacked with Z in one kernel call (N <= M_b + M_a) or not
+def test_checkgrad_first_second_and_third_batch(make_kernel, R, N):
+    batches = [sine_data(N, d=2, r=R, seed=s, low=-3 + s, high=s) for s in range(3)]
     for i, model in enumerate(chain(make_kernel, batches)):
         np.random.seed(i)
-        assert model.checkgrad(), f"batch {i + 1}, R={R}"
+        assert model.checkgrad(), f"batch {i + 1}, R={R}, N={N}"
 
 
 @pytest.mark.parametrize("R", [1, 3])
-def test_gradient_matches_central_differences(make_kernel, R):
-    batches = [sine_data(30, d=2, r=R, seed=s, low=-2 + s, high=1 + s) for s in range(2)]
+@pytest.mark.parametrize("N", [5, 30])
+def test_gradient_matches_central_differences(make_kernel, R, N):
+    batches = [sine_data(N, d=2, r=R, seed=s, low=-2 + s, high=1 + s) for s in range(2)]
     for model in chain(make_kernel, batches, M=5):
         analytic = -model._transform_gradients(model.objective_function_gradients())
         numeric = central_difference_gradient(model)
         np.testing.assert_allclose(analytic, numeric, rtol=1e-4, atol=1e-5)
+
+
+def test_kernel_layouts_agree(make_kernel):
+    """Stacking a small batch into the one kernel call changes no block and no gradient."""
+    rng = np.random.default_rng(3)
+    X, Y = sine_data(7, d=2, r=2, seed=4)
+    model = chain(make_kernel, [sine_data(30, d=2, r=2, seed=5), (X, Y)])[1]
+    stacked = KernelLayout.of(X, model.Z.values, model.prior)
+    separate = KernelLayout(stacked.U[: stacked.num_inducing], *stacked[1:3], data_stacked=False)
+    assert stacked.data_stacked and stacked.U.shape[0] == 6 + 6 + 7
+    assert not KernelLayout.of(np.vstack([X, X]), model.Z.values, model.prior).data_stacked
+    for a, b in zip(stacked.blocks(model.kern, X), separate.blocks(model.kern, X)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+    grads = rng.normal(size=(12, 12)), rng.normal(size=(6, 7)), rng.normal(size=7)
+    for a, b in zip(stacked.gradients(model.kern, X, *grads), separate.gradients(model.kern, X, *grads)):
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12)
 
 
 def test_optimize_learns_hyperparameters_and_inducing_inputs(make_kernel):

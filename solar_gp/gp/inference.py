@@ -10,9 +10,11 @@ likelihood bound, gradient dict) plus the pieces needed to hand the posterior on
 With no prior (or ``M_a = 0``) the bound is Titsias' SGPR bound. Only Cholesky factors and triangular
 solves enter the bound; explicit inverses appear only in the gradients. Cost O(N M_b^2 + M_b^3 + M_a^3).
 
-The kernel is evaluated on the stacked inducing inputs ``U = [Z; Z_a]`` once, and the gradients of its
-three blocks (Kbb, Kba, Kaa) go back to GPy as one [M_b + M_a, M_b + M_a] matrix ``dL_dKuu`` (upper
-right block dL/dKba, lower left zero): a GPy kernel call costs far more than its arithmetic here.
+A GPy kernel call costs far more than its arithmetic at these sizes, so :class:`KernelLayout` makes as
+few as it can: one symmetric call on the stacked inputs ``[Z; Z_a]`` gives Kbb, Kba and Kaa, and for a
+batch no larger than ``M_b + M_a`` the batch is stacked too, so one call gives Kbf and diag(Kff) as
+well; the gradients go back the same way, as one matrix over the stacked inputs (each block's gradient
+in its upper-right place, zeros below the diagonal blocks).
 """
 
 from __future__ import annotations
@@ -37,6 +39,62 @@ class Handoff(NamedTuple):
     eta: np.ndarray  # [M_b, R]  Kbb^-1 c
 
 
+class KernelLayout(NamedTuple):
+    """Where the blocks of one bound evaluation sit in the stacked kernel inputs ``U``.
+
+    ``U = [Z; Z_a]`` ([M_b + M_a, d]), followed by the batch X when ``data_stacked`` (N <= M_b + M_a);
+    a larger batch is evaluated against Z separately so that memory stays O(N M).
+    """
+
+    U: np.ndarray  # [M_b + M_a (+ N), d]
+    num_new: int  # M_b
+    num_inducing: int  # M_b + M_a
+    data_stacked: bool
+
+    @classmethod
+    def of(cls, X: np.ndarray, Z: np.ndarray, prior: StreamingPrior | None) -> KernelLayout:
+        """The layout for batch X [N, d], new inducing inputs Z [M_b, d] and the old posterior."""
+        rows = [Z] if prior is None or prior.num_inducing == 0 else [Z, prior.Z]
+        num_inducing = sum(block.shape[0] for block in rows)
+        data_stacked = 0 < X.shape[0] <= num_inducing
+        if data_stacked:
+            rows.append(X)
+        return cls(np.vstack(rows), Z.shape[0], num_inducing, data_stacked)
+
+    def blocks(self, kern, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Kuu, Kbf, Kff_diag)``: K([Z; Z_a]) [M, M], K(Z, X) [M_b, N] and diag K(X, X) [N]."""
+        M, Mb = self.num_inducing, self.num_new
+        if not self.data_stacked:
+            return kern.K(self.U), kern.K(self.U[:Mb], X), kern.Kdiag(X)
+        K = kern.K(self.U)
+        return K[:M, :M], K[:Mb, M:], np.diagonal(K[M:, M:]).copy()
+
+    def gradients(
+        self, kern, X: np.ndarray, dL_dKuu: np.ndarray, dL_dKbf: np.ndarray, dL_dKdiag: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(dL/dtheta, dL/dZ)`` from the blocks' gradients (the kernel's own gradient is overwritten)."""
+        M, Mb = self.num_inducing, self.num_new
+        if self.data_stacked:
+            N = X.shape[0]
+            dL_dK = np.zeros((M + N, M + N))
+            dL_dK[:M, :M] = dL_dKuu
+            dL_dK[:Mb, M:] = dL_dKbf
+            dL_dK[M:, M:][np.diag_indices(N)] = dL_dKdiag
+            kern.update_gradients_full(dL_dK, self.U)
+            return kern.gradient.copy(), kern.gradients_X(dL_dK, self.U)[:Mb]
+        kern.update_gradients_full(dL_dKuu, self.U)
+        kern_gradient = kern.gradient.copy()
+        Z_gradient = kern.gradients_X(dL_dKuu, self.U)[:Mb]
+        if X.shape[0] > 0:
+            Z = self.U[:Mb]
+            kern.update_gradients_diag(dL_dKdiag, X)
+            kern_gradient += kern.gradient
+            kern.update_gradients_full(dL_dKbf, Z, X)
+            kern_gradient += kern.gradient
+            Z_gradient += kern.gradients_X(dL_dKbf, Z, X)
+        return kern_gradient, Z_gradient
+
+
 def streaming_vfe(
     kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood, prior: StreamingPrior | None = None
 ):
@@ -57,11 +115,9 @@ def streaming_vfe(
     has_old = prior is not None and prior.num_inducing > 0
 
     M = Z.shape[0]
-    Kuu = kern.K(np.vstack([Z, prior.Z]) if has_old else Z)  # [M_b + M_a, M_b + M_a]
+    Kuu, Kbf, Kff_diag = KernelLayout.of(X, Z, prior).blocks(kern, X)  # [M_b + M_a]^2, [M_b, N], [N]
     Kbb = linalg.add_jitter(Kuu[:M, :M])  # [M_b, M_b]
     Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")
-    Kbf = kern.K(Z, X)  # [M_b, N]
-    Kff_diag = kern.Kdiag(X)  # [N]
     A = linalg.solve_lower(Lb, Kbf)  # [M_b, N]
     Phi_w = A @ A.T / s2  # [M_b, M_b]  Lb^-1 Phi Lb^-T
     c = Kbf @ Y / s2  # [M_b, R]

@@ -7,7 +7,7 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .inference import StreamingVFE
+from .inference import KernelLayout, StreamingVFE
 from .linalg import single_threaded
 from .streaming import StreamingPrior
 
@@ -66,22 +66,13 @@ class OSGPR(SparseGP):
         self._update_gradients()
 
     def _update_gradients(self):
-        """Route dL/dK blocks to the kernel, Z and the noise (each kernel call overwrites its gradient)."""
+        """Route the bound's gradients to the kernel, Z and the noise through the bound's kernel layout."""
         g = self.grad_dict
         self.likelihood.update_gradients(g["dL_dthetaL"])
-        Z = self.Z.values
-        U = np.vstack([Z, self.prior.Z]) if self.num_old_inducing > 0 else Z
-        self.kern.update_gradients_full(g["dL_dKuu"], U)
-        kern_gradient = self.kern.gradient.copy()
-        Z_gradient = self.kern.gradients_X(g["dL_dKuu"], U)[: Z.shape[0]]
-        if self.num_data > 0:
-            self.kern.update_gradients_diag(g["dL_dKdiag"], self.X)
-            kern_gradient += self.kern.gradient
-            self.kern.update_gradients_full(g["dL_dKbf"], Z, self.X)
-            kern_gradient += self.kern.gradient
-            Z_gradient += self.kern.gradients_X(g["dL_dKbf"], Z, self.X)
-        self.kern.gradient = kern_gradient
-        self.Z.gradient = Z_gradient
+        layout = KernelLayout.of(self.X, self.Z.values, self.prior)
+        self.kern.gradient, self.Z.gradient = layout.gradients(
+            self.kern, self.X, g["dL_dKuu"], g["dL_dKbf"], g["dL_dKdiag"]
+        )
 
     @single_threaded
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
