@@ -80,6 +80,14 @@ def test_sweep_stores_resumes_and_summarizes(tmp_path, monkeypatch):
 
     import solar_gp.experiment.sweep as sweep
 
+    real_run_case = sweep.run_case
     monkeypatch.setattr(sweep, "run_case", lambda *a, **k: pytest.fail("a stored run was run again"))
     again = execute_all(runs, tmp_path)
     assert again == records
+
+    changed = replace(case, model=replace(case.model, params={**case.model.params, "max_iters": 5}))
+    rerun = []
+    monkeypatch.setattr(sweep, "run_case", lambda *a, **k: rerun.append(a[1]) or real_run_case(*a, **k))
+    records = execute_all(runs_of([changed], with_baselines=False), tmp_path)
+    assert rerun == [0, 1], "a run stored with another config must be run again"
+    assert all(r["model_config"]["params"]["max_iters"] == 5 for r in records)

@@ -1,8 +1,9 @@
 """Runs of many (case, model, seed) triples with a resumable result store, and their summary table.
 
 Each finished run is written as JSON (its resolved config and the loop's summary) under
-``out/<case>/<model>_seed<k>.json``; a run whose file exists is not run again, so an interrupted
-reproduction resumes where it stopped.
+``out/<case>/<model>_seed<k>.json``; a run whose file exists with the same case and model config is
+not run again, so an interrupted reproduction resumes where it stopped, and a run whose config has
+changed since it was stored is run afresh.
 """
 
 from __future__ import annotations
@@ -33,6 +34,24 @@ class Run:
         """Where this run's result lives."""
         return Path(out) / self.case.name / f"{self.model.name}_seed{self.seed}.json"
 
+    def configs(self) -> dict:
+        """The case and model configs as stored in this run's record (JSON types)."""
+        return json.loads(
+            json.dumps({"config": to_mapping(self.case), "model_config": to_mapping(self.model)})
+        )
+
+    def is_stored(self, out: Path) -> bool:
+        """Whether ``out`` holds this run's result, made with this run's case and model configs."""
+        path = self.path(out)
+        if not path.exists():
+            return False
+        record = json.loads(path.read_text())
+        stored = {key: record.get(key) for key in ("config", "model_config")}
+        if stored != self.configs():
+            logger.info("%s was stored with another config: running it again", path)
+            return False
+        return True
+
 
 def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[Run]:
     """Every (case, model, seed): the case's own model, then its baselines, over their seeds."""
@@ -56,8 +75,7 @@ def execute(run: Run, out: Path) -> dict:
         "pass_rmse": result.pass_rmse.tolist(),
         "last_pass": {"targets": result.targets[frozen].tolist(), "reached": result.reached[frozen].tolist()},
         "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
-        "config": to_mapping(run.case),
-        "model_config": to_mapping(run.model),
+        **run.configs(),
     }
     path = run.path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -73,8 +91,9 @@ def execute(run: Run, out: Path) -> dict:
 
 
 def execute_all(runs: list[Run], out: Path, *, n_jobs: int = 1, force: bool = False) -> list[dict]:
-    """Run what is not stored yet (everything with ``force``), in ``n_jobs`` processes; all records."""
-    todo = [run for run in runs if force or not run.path(out).exists()]
+    """Run what is not stored yet with its current config (everything with ``force``), in ``n_jobs``
+    processes; all records."""
+    todo = [run for run in runs if force or not run.is_stored(out)]
     logger.info("%d of %d runs to do (%d stored)", len(todo), len(runs), len(runs) - len(todo))
     joblib.Parallel(n_jobs=n_jobs)(joblib.delayed(execute)(run, out) for run in todo)
     return [json.loads(run.path(out).read_text()) for run in runs]
