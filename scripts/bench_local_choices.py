@@ -1,11 +1,12 @@
 """SolarGP's local-model choices measured on the Table I cases: mixture weighting x new-model seeding.
 
-At the Table I configs' w_gen of 0.8 the base model's lengthscales are long enough that no second
-local model opens, so these choices only matter at a higher w_gen; this runs every case at
-``--w-gen`` (0.98 by default, where 2-25 models open) over three seeds for each combination and prints
+At the paper's w_gen of 0.8 the base model's lengthscales are long enough that no second local model
+opens on the Table I paths, so these choices only matter at a higher w_gen; this runs every case at
+``--w-gen`` (0.98 by default, as the configs, where 2-25 models open) over three seeds for each
+combination (at ``--max-iters`` optimiser iterations per update when given) and prints
 the first-pass and frozen-pass RMSE and the number of models. Runs are stored under --out and resumed.
 
-    python scripts/bench_local_choices.py [--w-gen 0.98] [--jobs 2] [--cases pentagon star]
+    python scripts/bench_local_choices.py [--w-gen 0.98] [--max-iters 200] [--jobs 2] [--cases pentagon star]
 """
 
 import argparse
@@ -19,7 +20,7 @@ from solar_gp.experiment.sweep import Run, execute_all, summarize
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
-WEIGHTINGS = ("paper", "inverse_variance", "precision")
+WEIGHTINGS = ("paper", "inverse_variance", "precision", "nearest")
 SEEDINGS = ("hyperparameters", "posterior")
 
 
@@ -31,6 +32,9 @@ def main():
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     parser.add_argument("--weightings", nargs="+", default=list(WEIGHTINGS))
     parser.add_argument("--seedings", nargs="+", default=list(SEEDINGS))
+    parser.add_argument(
+        "--max-iters", type=int, default=None, help="optimiser iterations per update (default: the configs')"
+    )
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "local_choices")
     args = parser.parse_args()
@@ -45,6 +49,8 @@ def main():
                 "weighting": weighting,
                 "new_model_seeding": seeding,
             }
+            if args.max_iters is not None:
+                params["max_iters"] = args.max_iters
             model = replace(case.model, params=params, label=f"{weighting}+{seeding}@{args.w_gen:g}")
             runs += [Run(case, model, seed) for seed in case.seeds]
     table = summarize(execute_all(runs, args.out, n_jobs=args.jobs))
