@@ -91,3 +91,10 @@ def test_sweep_stores_resumes_and_summarizes(tmp_path, monkeypatch):
     records = execute_all(runs_of([changed], with_baselines=False), tmp_path)
     assert rerun == [0, 1], "a run stored with another config must be run again"
     assert all(r["model_config"]["params"]["max_iters"] == 5 for r in records)
+
+
+def test_built_in_default_job_is_the_pentagon_case():
+    pentagon = load_config(TeleopConfig, next(path for path in CONFIGS if path.stem == "pentagon"))
+    default = TeleopConfig()
+    for field_name in ("robot", "q0", "trajectory", "model", "loop", "seeds"):
+        assert getattr(default, field_name) == getattr(pentagon, field_name), field_name

@@ -58,7 +58,9 @@ class ModelConfig:
     """A streaming regressor: ``kind`` names a class of :data:`MODELS`, ``params`` its keyword arguments."""
 
     kind: str = "solar"
-    params: dict[str, Any] = field(default_factory=lambda: {"num_inducing": 25, "w_gen": 0.98})
+    params: dict[str, Any] = field(
+        default_factory=lambda: {"num_inducing": 25, "w_gen": 0.98, "weighting": "nearest", "max_iters": 50}
+    )  # as configs/table1/pentagon.yaml
     label: str | None = None
     seeds: tuple[int, ...] | None = None  # None: the case's seeds
 
