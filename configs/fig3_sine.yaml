@@ -4,6 +4,7 @@ batch_size: 30
 batch_width: 2.5
 noise: 0.05
 num_inducing: 10
+base_inducing: 30          # the base model only trains (W, seeding); the authors gave it more
 w_gen: 0.5
 weighting: paper
 max_iters: 100

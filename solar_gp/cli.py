@@ -40,6 +40,7 @@ def _demo(args: argparse.Namespace) -> int:
     config = GrowingSineConfig(
         num_batches=args.batches,
         num_inducing=args.inducing,
+        base_inducing=args.base_inducing,
         w_gen=args.w_gen,
         weighting=args.weighting,
         seed=args.seed,
@@ -81,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     defaults = GrowingSineConfig()
     demo.add_argument("--batches", type=int, default=defaults.num_batches)
     demo.add_argument("--inducing", type=int, default=defaults.num_inducing)
+    demo.add_argument("--base-inducing", type=int, default=defaults.base_inducing)
     demo.add_argument("--w-gen", type=float, default=defaults.w_gen)
     demo.add_argument("--weighting", default=defaults.weighting)
     demo.add_argument("--seed", type=int, default=defaults.seed)

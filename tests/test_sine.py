@@ -15,10 +15,11 @@ def test_batches_grow_the_range():
 
 def test_growing_sine_spawns_models_and_compares_at_equal_total_size():
     config = GrowingSineConfig(
-        num_batches=5, batch_size=25, num_inducing=8, weighting="precision", max_iters=40
+        num_batches=5, batch_size=25, num_inducing=8, base_inducing=12, weighting="precision", max_iters=40
     )
     result = run_growing_sine(config)
     assert result.solar.num_models >= 3
+    assert result.solar.base_model.Z.shape[0] == 12
     assert result.sgpr.Z.shape[0] == result.total_inducing == result.chain.Z.shape[0]
     assert set(result.rmse) == {"SOLAR-GP", "SGPR (batch)", "streaming SGP"}
     assert result.rmse["SOLAR-GP"] < 0.1

@@ -29,6 +29,7 @@ class GrowingSineConfig:
     batch_width: float = 2.5
     noise: float = 0.05
     num_inducing: int = 10
+    base_inducing: int | None = 30  # None: num_inducing
     w_gen: float = 0.5
     weighting: str = "precision"
     max_iters: int = 100
@@ -72,6 +73,7 @@ def run_growing_sine(config: GrowingSineConfig = GrowingSineConfig()) -> Growing
         config.num_inducing,
         config.w_gen,
         weighting=config.weighting,
+        base_inducing=config.base_inducing,
         max_iters=config.max_iters,
         seed=config.seed,
     )
