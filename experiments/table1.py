@@ -1,10 +1,12 @@
 """Table I and Fig. 4: sequential teleoperation of n-link arms, SolarGP and the baselines.
 
     python experiments/table1.py [--cases pentagon spiral ...] [--no-baselines] [--jobs 2]
-                                 [--out results/table1] [--force] [--shrink] [--set KEY=VALUE ...]
+                                 [--scheduler tcp://host:8786] [--out results/table1] [--force]
+                                 [--shrink] [--set KEY=VALUE ...]
 
-Runs every case of configs/table1/ over its seeds (3 by default), stores each run under --out (a run
-already stored is not run again: delete it or pass --force), prints the paper's figures beside ours
+Runs every case of configs/table1/ over its seeds (3 by default), in --jobs local processes or on a Dask
+cluster, stores each run under --out (a run already stored with the same config is not run again:
+delete it or pass --force), prints the paper's figures beside ours
 (mean over seeds, std in brackets) and draws Fig. 4 from the first seed's runs.
 """
 
@@ -13,9 +15,7 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-import yaml
-
-from solar_gp.experiment.config import load_config
+from solar_gp.experiment.config import load_config, parse_assignments
 from solar_gp.experiment.plots import plot_teleop_paths
 from solar_gp.experiment.runner import ModelConfig, TeleopConfig, shrunk
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
@@ -61,6 +61,7 @@ def main() -> None:
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     parser.add_argument("--no-baselines", action="store_true")
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes (joblib)")
+    parser.add_argument("--scheduler", help="run on this Dask scheduler instead (tcp://host:8786)")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "table1")
     parser.add_argument("--force", action="store_true", help="rerun runs already stored")
     parser.add_argument("--seeds", nargs="+", type=int, help="override every case's seeds")
@@ -79,15 +80,16 @@ def main() -> None:
     cases = [shrunk(case) if args.shrink else case for case in cases]
     cases = [replace(case, seeds=tuple(args.seeds)) if args.seeds else case for case in cases]
     if args.set:
-        overrides = dict(item.split("=", 1) for item in args.set)
-        overrides = {key: yaml.safe_load(value) for key, value in overrides.items()}
+        overrides = parse_assignments(args.set)
         label = "solar " + " ".join(f"{key}={value}" for key, value in overrides.items())
         cases = [
             replace(case, model=replace(case.model, params={**case.model.params, **overrides}, label=label))
             for case in cases
         ]
     cases = [case if args.no_baselines else with_baselines(case) for case in cases]
-    records = execute_all(runs_of(cases), args.out, n_jobs=args.jobs, force=args.force)
+    records = execute_all(
+        runs_of(cases), args.out, n_jobs=args.jobs, force=args.force, scheduler=args.scheduler, progress=True
+    )
     table = summarize(records)
 
     print("Table I: RMSE [mm] of the end-effector path, mean (std) over seeds")

@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from pathlib import Path
 
-from .experiment.config import load_config
+from .experiment.config import load_config, parse_grid
 from .experiment.runner import TeleopConfig, run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
+from .experiment.sweep import execute_all, grid_runs, summarize
 
 DEFAULT_COMMAND = "run"
 
@@ -69,6 +71,30 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """Run cases over a grid of model settings and seeds (resumable), and print the summary table."""
+    cases = [load_config(TeleopConfig, path) for path in args.config] if args.config else [TeleopConfig()]
+    runs = grid_runs(cases, parse_grid(args.grid), args.seeds)
+    table = summarize(
+        execute_all(
+            runs, args.out, n_jobs=args.jobs, force=args.force, scheduler=args.scheduler, progress=True
+        )
+    )
+    print(f"{len(runs)} runs in {args.out}; RMSE [mm] mean (std) over seeds")
+    print(
+        f"{'case':10s} {'model':40s} {'seeds':>5s} {'first pass':>14s} {'frozen':>14s} {'models':>6s} "
+        f"{'update [s]':>10s}"
+    )
+    for (case, model), row in table.items():
+        first, frozen = row["first_pass_rmse"], row["frozen_rmse"]
+        print(
+            f"{case:10s} {model:40s} {row['seeds'][0]:5d} {first[0] * 1e3:7.2f} ({first[1] * 1e3:4.2f}) "
+            f"{frozen[0] * 1e3:7.2f} ({frozen[1] * 1e3:4.2f}) {row['num_models'][0]:6.1f} "
+            f"{row['median_update_seconds'][0]:10.3f}"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``solar-gp``."""
     parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__)
@@ -87,6 +113,23 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--weighting", default=defaults.weighting)
     demo.add_argument("--seed", type=int, default=defaults.seed)
     demo.set_defaults(run=_demo)
+    sweep = commands.add_parser(
+        "sweep", help="cases over a grid of model settings and seeds, locally or on a Dask cluster"
+    )
+    sweep.add_argument("--config", nargs="+", help="case YAML files (default: the built-in case)")
+    sweep.add_argument(
+        "--grid",
+        nargs="+",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="model settings to sweep, e.g. --grid w_gen=0.8,0.98 weighting=nearest,precision",
+    )
+    sweep.add_argument("--seeds", nargs="+", type=int, help="seeds (default: each config's)")
+    sweep.add_argument("--jobs", type=int, default=1, help="local processes (joblib)")
+    sweep.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786) to run on")
+    sweep.add_argument("--out", type=Path, default=Path("results") / "sweep", help="the result store")
+    sweep.add_argument("--force", action="store_true", help="rerun runs already stored")
+    sweep.set_defaults(run=_sweep)
     return parser
 
 

@@ -52,3 +52,28 @@ def test_bad_config_is_a_usage_error(tmp_path, capsys):
         cli.main(["run", "--config", str(bad)])
     assert exit_info.value.code == 2
     assert "robot.kind must be one of" in capsys.readouterr().err
+
+
+def test_sweep_runs_the_grid_and_prints_every_combination(tmp_path, capsys):
+    store = tmp_path / "store"
+    argv = ["sweep", "--config", str(small_case(tmp_path)), "--grid", "w_gen=0.5,0.9", "--seeds", "0", "1"]
+    assert cli.main([*argv, "--out", str(store)]) == 0
+    out = capsys.readouterr().out
+    assert "4 runs in" in out
+    assert "solar[w_gen=0.5]" in out and "solar[w_gen=0.9]" in out
+    assert len(list((store / "tiny").glob("*.json"))) == 4
+
+
+@pytest.mark.parametrize(
+    "grid, message",
+    [
+        (["w_gen"], "expected KEY=VALUE"),
+        (["w_gen=0.5,"], "empty value"),
+        (["w=1"], "unexpected keyword argument 'w'"),
+    ],
+)
+def test_bad_sweep_grid_is_a_usage_error(tmp_path, capsys, grid, message):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["sweep", "--config", str(small_case(tmp_path)), "--out", str(tmp_path), "--grid", *grid])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err

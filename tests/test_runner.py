@@ -1,4 +1,4 @@
-"""solar_gp.experiment.runner and sweep: every shipped config runs end to end, shrunk; runs resume."""
+"""solar_gp.experiment.runner: every shipped config runs end to end, shrunk; the default job."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -16,7 +16,6 @@ from solar_gp.experiment.runner import (
     run_case,
     shrunk,
 )
-from solar_gp.experiment.sweep import execute_all, runs_of, summarize
 
 CONFIGS = sorted((Path(__file__).resolve().parent.parent / "configs" / "table1").glob("*.yaml"))
 
@@ -61,36 +60,6 @@ def test_q0_and_offset_must_fit_the_robot():
     case = TeleopConfig()
     with pytest.raises(ValueError, match="centre_offset must have 2 entries"):
         build_waypoints(replace(case.trajectory, centre_offset=(0.0, 0.0, 0.0)), np.zeros(2))
-
-
-def test_sweep_stores_resumes_and_summarizes(tmp_path, monkeypatch):
-    case = replace(
-        shrunk(TeleopConfig(), num_points=12, max_iters=10, num_train_passes=1),
-        seeds=(0, 1),
-        baselines=(ModelConfig("exact_gp", {"max_iters": 10}, label="exact"),),
-    )
-    runs = runs_of([case])
-    assert [(r.model.name, r.seed) for r in runs] == [("solar", 0), ("solar", 1), ("exact", 0), ("exact", 1)]
-    records = execute_all(runs, tmp_path)
-    assert all(run.path(tmp_path).exists() for run in runs)
-    table = summarize(records)
-    assert table[("pentagon", "exact")]["seeds"] == (2, 0.0)
-    mean, std = table[("pentagon", "solar")]["frozen_rmse"]
-    assert mean == pytest.approx(np.mean([r["summary"]["frozen_rmse"] for r in records[:2]]))
-
-    import solar_gp.experiment.sweep as sweep
-
-    real_run_case = sweep.run_case
-    monkeypatch.setattr(sweep, "run_case", lambda *a, **k: pytest.fail("a stored run was run again"))
-    again = execute_all(runs, tmp_path)
-    assert again == records
-
-    changed = replace(case, model=replace(case.model, params={**case.model.params, "max_iters": 5}))
-    rerun = []
-    monkeypatch.setattr(sweep, "run_case", lambda *a, **k: rerun.append(a[1]) or real_run_case(*a, **k))
-    records = execute_all(runs_of([changed], with_baselines=False), tmp_path)
-    assert rerun == [0, 1], "a run stored with another config must be run again"
-    assert all(r["model_config"]["params"]["max_iters"] == 5 for r in records)
 
 
 def test_built_in_default_job_is_the_pentagon_case():

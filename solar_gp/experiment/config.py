@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -97,3 +98,46 @@ def _coerce(hint, value, where: str):
         return value
     name = getattr(hint, "__name__", str(hint))
     raise ValueError(f"{where} must be of type {name}, got {value!r}")
+
+
+def parse_assignments(items: Sequence[str]) -> dict[str, Any]:
+    """Command-line ``KEY=VALUE`` items as ``{key: value}``, each value read as YAML (``0.8`` -> 0.8).
+
+    :raises ValueError: naming an item without ``=``, with an empty key, repeated, or not valid YAML.
+    """
+    return {key: _yaml_value(key, text) for key, text in _split_assignments(items)}
+
+
+def parse_grid(items: Sequence[str]) -> dict[str, list[Any]]:
+    """Command-line ``KEY=V1,V2,...`` items as ``{key: [v1, v2, ...]}``, each value read as YAML.
+
+    :raises ValueError: as :func:`parse_assignments`, and for an empty value in the list.
+    """
+    grid = {}
+    for key, text in _split_assignments(items):
+        values = text.split(",")
+        if any(not value.strip() for value in values):
+            raise ValueError(f"empty value in {key}={text!r}")
+        grid[key] = [_yaml_value(key, value) for value in values]
+    return grid
+
+
+def _split_assignments(items: Sequence[str]) -> list[tuple[str, str]]:
+    """``[(key, text), ...]`` of ``KEY=TEXT`` items, keys stripped, non-empty and distinct."""
+    pairs: list[tuple[str, str]] = []
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"expected KEY=VALUE, got {item!r}")
+        if key in dict(pairs):
+            raise ValueError(f"{key!r} is given twice")
+        pairs.append((key, text))
+    return pairs
+
+
+def _yaml_value(key: str, text: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ValueError(f"the value of {key!r} is not valid YAML: {err}") from None

@@ -3,18 +3,25 @@
 Each finished run is written as JSON (its resolved config and the loop's summary) under
 ``out/<case>/<model>_seed<k>.json``; a run whose file exists with the same case and model config is
 not run again, so an interrupted reproduction resumes where it stopped, and a run whose config has
-changed since it was stored is run afresh.
+changed since it was stored is run afresh. Runs execute in local processes (joblib) or, given a
+scheduler's address, on a Dask distributed cluster; either way the calling process writes every
+record as it arrives, so workers need no access to the store.
 """
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import json
 import logging
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import joblib
 import numpy as np
+from tqdm import tqdm
 
 from .config import to_mapping
 from .runner import ModelConfig, TeleopConfig, run_case
@@ -63,11 +70,36 @@ def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[R
     ]
 
 
-def execute(run: Run, out: Path) -> dict:
-    """Run one triple, write its JSON (summary, per-pass RMSE, config) and return the record."""
+def grid_runs(
+    cases: list[TeleopConfig], grid: Mapping[str, Sequence[Any]], seeds: Sequence[int] | None = None
+) -> list[Run]:
+    """Every case's own model at every combination of ``grid``, over ``seeds`` (default: the case's).
+
+    :param grid: keyword arguments of the model and the values each takes, e.g.
+        ``{"w_gen": [0.8, 0.98], "weighting": ["nearest", "precision"]}``; empty for the case's model.
+    :returns: runs whose model is labelled ``<name>[key=value,...]`` (the case's model name alone for an
+        empty grid).
+    """
+    for key, values in grid.items():
+        if isinstance(values, str) or not isinstance(values, Sequence) or len(values) == 0:
+            raise ValueError(f"grid values of {key!r} must be a non-empty list, got {values!r}")
+    runs = []
+    for case in cases:
+        for combination in itertools.product(*grid.values()):
+            setting = dict(zip(grid, combination))
+            label = case.model.name
+            if setting:
+                label += "[" + ",".join(f"{key}={value}" for key, value in setting.items()) + "]"
+            model = replace(case.model, params={**case.model.params, **setting}, label=label)
+            runs += [Run(case, model, seed) for seed in (case.seeds if seeds is None else seeds)]
+    return runs
+
+
+def execute(run: Run) -> dict:
+    """Run one triple; its record (summary, per-pass RMSE, frozen pass, inducing inputs, configs)."""
     result = run_case(run.case, run.seed, run.model)
     frozen = result.pass_index == result.pass_index.max()
-    record = {
+    return {
         "case": run.case.name,
         "model": run.model.name,
         "seed": run.seed,
@@ -77,6 +109,41 @@ def execute(run: Run, out: Path) -> dict:
         "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
         **run.configs(),
     }
+
+
+def execute_all(
+    runs: list[Run],
+    out: Path,
+    *,
+    n_jobs: int = 1,
+    force: bool = False,
+    scheduler: str | None = None,
+    progress: bool = False,
+) -> list[dict]:
+    """Run what is not stored yet with its current config (everything with ``force``); all records.
+
+    :param n_jobs: local processes (joblib); ignored with ``scheduler``.
+    :param scheduler: address of a Dask distributed scheduler (``"tcp://host:8786"``) to run on its
+        workers instead (needs the ``dask`` extra: ``pip install "solar_gp[dask]"``).
+    :param progress: show a progress bar (tqdm, on a terminal only).
+    """
+    todo = [run for run in runs if force or not run.is_stored(out)]
+    logger.info("%d of %d runs to do (%d stored)", len(todo), len(runs), len(runs) - len(todo))
+    with _backend(scheduler):
+        results = joblib.Parallel(n_jobs=-1 if scheduler else n_jobs, return_as="generator_unordered")(
+            joblib.delayed(_indexed)(i, run) for i, run in enumerate(todo)
+        )
+        for i, record in tqdm(results, total=len(todo), disable=None if progress else True, unit="run"):
+            _store(todo[i], record, out)
+    return [json.loads(run.path(out).read_text()) for run in runs]
+
+
+def _indexed(index: int, run: Run) -> tuple[int, dict]:
+    """``(index, execute(run))``: results arrive out of order."""
+    return index, execute(run)
+
+
+def _store(run: Run, record: dict, out: Path) -> None:
     path = run.path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=2))
@@ -85,18 +152,28 @@ def execute(run: Run, out: Path) -> dict:
         run.case.name,
         run.model.name,
         run.seed,
-        result.summary()["frozen_rmse"],
+        record["summary"]["frozen_rmse"],
     )
-    return record
 
 
-def execute_all(runs: list[Run], out: Path, *, n_jobs: int = 1, force: bool = False) -> list[dict]:
-    """Run what is not stored yet with its current config (everything with ``force``), in ``n_jobs``
-    processes; all records."""
-    todo = [run for run in runs if force or not run.is_stored(out)]
-    logger.info("%d of %d runs to do (%d stored)", len(todo), len(runs), len(runs) - len(todo))
-    joblib.Parallel(n_jobs=n_jobs)(joblib.delayed(execute)(run, out) for run in todo)
-    return [json.loads(run.path(out).read_text()) for run in runs]
+@contextlib.contextmanager
+def _backend(scheduler: str | None) -> Iterator[None]:
+    """Local joblib processes, or joblib's Dask backend on the cluster of ``scheduler``."""
+    if scheduler is None:
+        yield
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError(
+            'running on a Dask scheduler needs the dask extra: pip install "solar_gp[dask]"'
+        ) from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except OSError as err:
+        raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {err}") from None
+    with client, joblib.parallel_config(backend="dask"):
+        yield
 
 
 def summarize(records: list[dict]) -> dict:
