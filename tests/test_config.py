@@ -1,10 +1,11 @@
 """solar_gp.experiment.config: YAML into validated dataclasses, with errors that name the key."""
 
+import re
 from dataclasses import dataclass
 
 import pytest
 
-from solar_gp.experiment.config import from_mapping, load_config, to_mapping
+from solar_gp.experiment.config import from_mapping, load_config, parse_assignments, parse_grid, to_mapping
 from solar_gp.experiment.runner import TeleopConfig
 
 
@@ -57,3 +58,37 @@ def test_load_config_errors(tmp_path):
     wrong.write_text("robot: {kind: hexapod}\n")
     with pytest.raises(ValueError, match="robot.kind must be one of"):
         load_config(TeleopConfig, wrong)
+
+
+def test_command_line_assignments_are_read_as_yaml():
+    assert parse_assignments(["max_iters=50", "weighting=nearest", "top_k=null", "w_gen= 0.9"]) == {
+        "max_iters": 50,
+        "weighting": "nearest",
+        "top_k": None,
+        "w_gen": 0.9,
+    }
+    assert parse_grid(["w_gen=0.8,0.98", "weighting=nearest"]) == {
+        "w_gen": [0.8, 0.98],
+        "weighting": ["nearest"],
+    }
+
+
+@pytest.mark.parametrize(
+    "items, message",
+    [
+        (["max_iters"], "expected KEY=VALUE, got 'max_iters'"),
+        (["=3"], "expected KEY=VALUE"),
+        (["a=1", "a=2"], "'a' is given twice"),
+        (["a=[1"], "the value of 'a' is not valid YAML"),
+    ],
+)
+def test_bad_assignments_name_the_item(items, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        parse_assignments(items)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        parse_grid(items)
+
+
+def test_grid_rejects_an_empty_value():
+    with pytest.raises(ValueError, match="empty value in w_gen="):
+        parse_grid(["w_gen=0.8,,0.9"])
