@@ -1,0 +1,144 @@
+"""solar_gp.teleop.runtime: the trainer process (learning, failures kept, crashes reported) and the
+parallel teleoperation loop end to end."""
+
+import numpy as np
+import pytest
+from conftest import sine_data
+
+from solar_gp import SolarGP
+from solar_gp.robots import PlanarArm
+from solar_gp.robots.trajectories import circle
+from solar_gp.teleop import Trainer, TrainerError, run_parallel_teleop
+
+
+class ConstantPredictor:
+    def __init__(self, value):
+        self.value = value
+
+    def predict(self, X):
+        return np.full((len(X), 1), self.value), np.ones((len(X), 1))
+
+
+class CountingModel:
+    """A stand-in regressor that counts the pairs it learns; its first updates fail as told."""
+
+    input_dim, output_dim, num_models = 2, 1, 1
+
+    def __init__(self, failures=0, error=np.linalg.LinAlgError):
+        self.failures, self.error = failures, error
+        self.learned = 0
+        self.calls = 0
+
+    def update(self, X, Y):
+        self.calls += 1
+        if self.calls <= self.failures:
+            raise self.error("not positive definite")
+        self.learned += len(X)
+
+    def snapshot(self):
+        return ConstantPredictor(float(self.learned))
+
+
+def small_solar():
+    model = SolarGP(6, 0.5, max_iters=10, seed=0)
+    model.initialize(*sine_data(20, d=2, seed=0))
+    return model
+
+
+@pytest.mark.parametrize("start_method", [None, "spawn"])
+def test_trainer_learns_every_pair_and_hands_the_model_back(start_method):
+    model = small_solar()
+    X_test = sine_data(7, d=2, seed=9)[0]
+    with Trainer(model, min_batch=5, start_method=start_method) as trainer:
+        before = trainer.snapshot().predict(X_test)
+        np.testing.assert_allclose(before[0], model.predict(X_test)[0], rtol=1e-10, atol=1e-12)
+        for seed in (1, 2, 3):
+            trainer.submit(*sine_data(5, d=2, seed=seed))
+    trained = trainer.model
+    assert int(np.sum(trained.pair_counts)) == 20 + 15
+    assert sum(r.num_pairs for r in trainer.reports) == 15 and not any(r.failed for r in trainer.reports)
+    np.testing.assert_allclose(
+        trainer.snapshot().predict(X_test)[0], trained.predict(X_test)[0], rtol=1e-10, atol=1e-12
+    )
+    assert int(np.sum(model.pair_counts)) == 20, "the caller's copy is not trained"
+
+
+def test_a_failed_update_keeps_its_pairs_for_the_next():
+    with Trainer(CountingModel(failures=1), min_batch=3, start_method="fork") as trainer:
+        trainer.submit(np.zeros((3, 2)), np.zeros((3, 1)))
+        while not trainer.reports:
+            trainer.snapshot()
+        trainer.submit(np.zeros((2, 2)), np.zeros((2, 1)))
+    assert trainer.reports[0].failed and "not positive definite" in trainer.reports[0].message
+    assert [r.num_pairs for r in trainer.reports[1:]] == [5] and not trainer.reports[1].failed
+    assert trainer.model.learned == 5
+    assert trainer.snapshot().value == 5.0
+
+
+def test_a_crash_in_the_trainer_is_raised_with_its_traceback():
+    trainer = Trainer(CountingModel(failures=1, error=TypeError), min_batch=1, start_method="fork")
+    trainer.submit(np.zeros((1, 2)), np.zeros((1, 1)))
+    with pytest.raises(TrainerError, match="(?s)trainer process failed.*TypeError: not positive definite"):
+        trainer.close(timeout=30)
+
+
+def test_bad_pairs_are_refused_before_they_reach_the_trainer():
+    with Trainer(CountingModel(), start_method="fork") as trainer:
+        with pytest.raises(ValueError, match="X must have 2 column"):
+            trainer.submit(np.zeros((2, 3)), np.zeros((2, 1)))
+        with pytest.raises(ValueError, match="finite"):
+            trainer.submit(np.full((1, 2), np.nan), np.zeros((1, 1)))
+    assert trainer.model.learned == 0 and trainer.reports == []
+    with pytest.raises(ValueError, match="closed"):
+        trainer.submit(np.zeros((1, 2)), np.zeros((1, 1)))
+    with pytest.raises(TypeError, match="lacks 'update'"):
+        Trainer(object())
+    with pytest.raises(ValueError, match="min_batch"):
+        Trainer(CountingModel(), min_batch=0)
+
+
+def test_parallel_teleop_learns_while_it_tracks():
+    robot = PlanarArm([0.4, 0.35, 0.25])
+    q0 = np.array([0.3, 0.9, 0.9])
+    start = robot.fk(q0[np.newaxis, :])[0]
+    waypoints = circle(radius=0.05, centre=start - [0.05, 0.0], num_points=25)
+    result, model = run_parallel_teleop(
+        SolarGP(10, 0.8, max_iters=10, seed=0),
+        robot,
+        waypoints,
+        q0=q0,
+        rate_hz=50.0,
+        num_init=15,
+        min_batch=5,
+        num_train_passes=2,
+        rng=0,
+    )
+    summary = result.summary()
+    assert result.errors.shape == (75,) and result.num_passes == 3
+    assert summary["num_updates"] >= 2 and summary["num_failed_updates"] == 0
+    assert int(np.sum(model.pair_counts)) == 15 + 50, "every training pair was learned"
+    assert np.all(np.diff(result.update_steps) >= 0) and result.update_steps[-1] <= 49
+    assert summary["frozen_rmse"] < summary["first_pass_rmse"] and summary["frozen_rmse"] < 0.005
+    assert result.num_models[-1] == model.num_models
+
+
+def test_parallel_teleop_rejects_bad_options():
+    robot = PlanarArm([0.5, 0.5])
+    waypoints = np.array([[0.5, 0.5], [0.6, 0.5]])
+    with pytest.raises(ValueError, match="rate_hz"):
+        run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], rate_hz=0.0)
+    with pytest.raises(ValueError, match="min_batch"):
+        run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], min_batch=0)
+    with pytest.raises(TypeError, match="snapshots"):
+        run_parallel_teleop(CountingModelWithoutSnapshot(), robot, waypoints, q0=[0.3, 0.3])
+
+
+class CountingModelWithoutSnapshot:
+    def initialize(self, X, Y):
+        pass
+
+    def update(self, X, Y):
+        pass
+
+    def predict(self, X):
+        return np.zeros((len(X), 4)), np.ones((len(X), 4))
