@@ -102,6 +102,16 @@ class _StreamingRegressor:
         """The number of GP models behind the predictions."""
         return 1
 
+    @property
+    def input_dim(self) -> int | None:
+        """d, the number of input columns (None before ``initialize``)."""
+        return self._input_dim
+
+    @property
+    def output_dim(self) -> int | None:
+        """R, the number of output columns (None before ``initialize``)."""
+        return self._output_dim
+
     def initialize(self, X, Y) -> None:
         """Fit the first batch (re-initialising discards everything learned before).
 

@@ -78,6 +78,9 @@ def test_learns_a_growing_sine_stream(name, d):
     assert mean.shape == var.shape == (X.shape[0], 2)
     assert np.all(var > 0.0)
     assert rmse(mean - target(X)) < RMSE_BOUNDS[name, d]
+    assert (model.input_dim, model.output_dim, model.is_initialized) == (d, 2, True)
+    fresh = BASELINES[name]()
+    assert (fresh.input_dim, fresh.output_dim, fresh.is_initialized) == (None, None, False)
 
 
 @pytest.mark.parametrize("name", ["streaming_sparse_gp", "batch_sgpr", "exact_gp"])

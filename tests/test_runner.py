@@ -67,3 +67,21 @@ def test_built_in_default_job_is_the_pentagon_case():
     default = TeleopConfig()
     for field_name in ("robot", "q0", "trajectory", "model", "loop", "seeds"):
         assert getattr(default, field_name) == getattr(pentagon, field_name), field_name
+
+
+FIG5 = Path(__file__).resolve().parent.parent / "configs" / "fig5_baxter.yaml"
+
+
+def test_fig5_case_starts_at_the_neutral_hand_and_runs_in_parallel():
+    case = load_config(TeleopConfig, FIG5)
+    robot = build_robot(case.robot)
+    start = robot.fk(np.asarray(case.q0)[None, :])[0]
+    np.testing.assert_allclose(build_waypoints(case.trajectory, start)[0], start, atol=1e-4)
+    assert case.loop.rate_hz == 50.0
+    small = shrunk(case, num_points=40, max_iters=10, num_train_passes=2)
+    result = run_case(replace(small, loop=replace(small.loop, rate_hz=100.0)), seed=0)
+    summary = result.summary()
+    assert summary["num_updates"] >= 1 and result.pass_rmse.shape == (3,)
+    assert summary["frozen_rmse"] < summary["first_pass_rmse"] and summary["frozen_rmse"] < 0.02, summary
+    with pytest.raises(ValueError, match="use_snapshot must be true with loop.rate_hz"):
+        run_case(replace(small, loop=replace(small.loop, use_snapshot=False)), seed=0)

@@ -6,6 +6,7 @@ import pytest
 from conftest import sine_data
 
 from solar_gp import SolarGP
+from solar_gp.baselines import StreamingSparseGP
 from solar_gp.robots import PlanarArm
 from solar_gp.robots.trajectories import circle
 from solar_gp.teleop import Trainer, TrainerError, run_parallel_teleop
@@ -22,7 +23,7 @@ class ConstantPredictor:
 class CountingModel:
     """A stand-in regressor that counts the pairs it learns; its first updates fail as told."""
 
-    input_dim, output_dim, num_models = 2, 1, 1
+    input_dim, output_dim, num_models, is_initialized = 2, 1, 1, True
 
     def __init__(self, failures=0, error=np.linalg.LinAlgError):
         self.failures, self.error = failures, error
@@ -34,6 +35,9 @@ class CountingModel:
         if self.calls <= self.failures:
             raise self.error("not positive definite")
         self.learned += len(X)
+
+    def predict(self, X):
+        return self.snapshot().predict(X)
 
     def snapshot(self):
         return ConstantPredictor(float(self.learned))
@@ -122,6 +126,25 @@ def test_parallel_teleop_learns_while_it_tracks():
     assert result.num_models[-1] == model.num_models
 
 
+def test_parallel_teleop_runs_a_baseline_through_copies_of_the_model():
+    robot = PlanarArm([0.4, 0.35, 0.25])
+    q0 = np.array([0.3, 0.9, 0.9])
+    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=20)
+    result, model = run_parallel_teleop(
+        StreamingSparseGP(10, max_iters=10, seed=0),
+        robot,
+        waypoints,
+        q0=q0,
+        rate_hz=50.0,
+        num_init=15,
+        min_batch=5,
+        num_train_passes=2,
+        rng=0,
+    )
+    assert isinstance(model, StreamingSparseGP) and result.summary()["num_updates"] >= 1
+    assert result.summary()["frozen_rmse"] < result.summary()["first_pass_rmse"]
+
+
 def test_parallel_teleop_rejects_bad_options():
     robot = PlanarArm([0.5, 0.5])
     waypoints = np.array([[0.5, 0.5], [0.6, 0.5]])
@@ -129,16 +152,5 @@ def test_parallel_teleop_rejects_bad_options():
         run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], rate_hz=0.0)
     with pytest.raises(ValueError, match="min_batch"):
         run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], min_batch=0)
-    with pytest.raises(TypeError, match="snapshots"):
-        run_parallel_teleop(CountingModelWithoutSnapshot(), robot, waypoints, q0=[0.3, 0.3])
-
-
-class CountingModelWithoutSnapshot:
-    def initialize(self, X, Y):
-        pass
-
-    def update(self, X, Y):
-        pass
-
-    def predict(self, X):
-        return np.zeros((len(X), 4)), np.ones((len(X), 4))
+    with pytest.raises(ValueError, match="initialised before its trainer starts"):
+        Trainer(SolarGP(5, 0.8))

@@ -16,7 +16,7 @@ from .. import baselines
 from ..local import SolarGP
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
-from ..teleop import TeleopResult, run_teleop
+from ..teleop import TeleopResult, run_parallel_teleop, run_teleop
 
 MODELS = {
     "solar": SolarGP,
@@ -72,7 +72,12 @@ class ModelConfig:
 
 @dataclass(frozen=True)
 class LoopConfig:
-    """Keyword arguments of :func:`solar_gp.teleop.run_teleop`."""
+    """Keyword arguments of :func:`solar_gp.teleop.run_teleop`, or of the parallel runtime.
+
+    ``rate_hz`` None runs the sequential loop (an update every ``train_every`` steps); a rate runs
+    :func:`solar_gp.teleop.run_parallel_teleop` at that command rate, its trainer learning at least
+    ``train_every`` pairs per update (``use_snapshot`` must then be True).
+    """
 
     num_init: int = 30
     init_jitter_degrees: float = 5.0
@@ -81,6 +86,7 @@ class LoopConfig:
     frozen_pass: bool = True
     lowpass_coefficient: float | None = None
     use_snapshot: bool = True
+    rate_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -138,7 +144,8 @@ def build_model(config: ModelConfig, seed: int):
 
 
 def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> TeleopResult:
-    """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline)."""
+    """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline); in the
+    sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set."""
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     if q0.shape != (robot.num_joints,):
@@ -146,20 +153,26 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
     np.random.seed(seed)
     loop = config.loop
-    return run_teleop(
-        build_model(model or config.model, seed),
-        robot,
-        waypoints,
-        q0=q0,
-        rng=seed,
-        num_init=loop.num_init,
-        init_jitter_degrees=loop.init_jitter_degrees,
-        train_every=loop.train_every,
-        num_train_passes=loop.num_train_passes,
-        frozen_pass=loop.frozen_pass,
-        lowpass_coefficient=loop.lowpass_coefficient,
-        use_snapshot=loop.use_snapshot,
+    model = build_model(model or config.model, seed)
+    options = {
+        "q0": q0,
+        "rng": seed,
+        "num_init": loop.num_init,
+        "init_jitter_degrees": loop.init_jitter_degrees,
+        "num_train_passes": loop.num_train_passes,
+        "frozen_pass": loop.frozen_pass,
+        "lowpass_coefficient": loop.lowpass_coefficient,
+    }
+    if loop.rate_hz is None:
+        return run_teleop(
+            model, robot, waypoints, train_every=loop.train_every, use_snapshot=loop.use_snapshot, **options
+        )
+    if not loop.use_snapshot:
+        raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
+    result, _ = run_parallel_teleop(
+        model, robot, waypoints, rate_hz=loop.rate_hz, min_batch=loop.train_every, **options
     )
+    return result
 
 
 def shrunk(config: TeleopConfig, *, num_points: int = 30, max_iters: int = 30, num_train_passes: int = 2):

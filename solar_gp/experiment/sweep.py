@@ -96,7 +96,8 @@ def grid_runs(
 
 
 def execute(run: Run) -> dict:
-    """Run one triple; its record (summary, per-pass RMSE, frozen pass, inducing inputs, configs)."""
+    """Run one triple; its record (summary, per-pass RMSE, per-step errors, the steps of updates and
+    of new models, the frozen pass, inducing inputs, configs)."""
     result = run_case(run.case, run.seed, run.model)
     frozen = result.pass_index == result.pass_index.max()
     return {
@@ -105,6 +106,9 @@ def execute(run: Run) -> dict:
         "seed": run.seed,
         "summary": result.summary(),
         "pass_rmse": result.pass_rmse.tolist(),
+        "errors": result.errors.tolist(),
+        "update_steps": result.update_steps.tolist(),
+        "new_model_steps": result.new_model_steps.tolist(),
         "last_pass": {"targets": result.targets[frozen].tolist(), "reached": result.reached[frozen].tolist()},
         "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
         **run.configs(),

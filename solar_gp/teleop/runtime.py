@@ -5,9 +5,11 @@ trainer updates the models whenever enough new experience has arrived (0.3-2 Hz 
 two sides are two processes that share no mutable state (DESIGN.md):
 
 - :class:`Trainer` owns the model in a child process. The control side ``submit``s pairs; the trainer
-  learns whatever has arrived (at least ``min_batch`` pairs) in one update and sends back a
-  :class:`~solar_gp.local.snapshot.PredictorSnapshot`, which the control side picks up without waiting
-  (``snapshot()``). An update that fails keeps its pairs for the next one, as in the sequential loop.
+  learns whatever has arrived (at least ``min_batch`` pairs) in one update and sends back a predictor,
+  which the control side picks up without waiting (``snapshot()``): the model's
+  :class:`~solar_gp.local.snapshot.PredictorSnapshot`, or for a model without one (the baselines) a
+  copy of the model itself. An update that fails keeps its pairs for the next one, as in the
+  sequential loop.
 - :func:`run_parallel_teleop` is the teleoperation protocol of the paper's Fig. 5 in wall-clock time:
   one command every ``1 / rate_hz`` seconds, predicted with the newest snapshot, the reached pose sent
   to the trainer as a new pair; after the training passes the trainer learns what is left and hands the
@@ -79,8 +81,9 @@ class Trainer:
             predictor = trainer.snapshot()  # the newest snapshot received; never blocks
         model = trainer.model               # the trained model, back from the process
 
-    :param model: an initialised regressor with ``update``, ``snapshot`` and ``num_models`` (a
-        :class:`~solar_gp.local.solar.SolarGP`); it is copied into the process, so train it only there.
+    :param model: an initialised streaming regressor (``update``, ``predict``, ``is_initialized``,
+        ``num_models``, ``input_dim``, ``output_dim``: a :class:`~solar_gp.local.solar.SolarGP` or a
+        baseline); it is copied into the process, so train it only there.
     :param min_batch: the fewest pairs an update learns (all that have arrived, if more).
     :param start_method: ``multiprocessing`` start method; None for the platform's default (fork on
         Linux up to Python 3.13). With ``"spawn"`` or ``"forkserver"`` the child imports the main
@@ -88,12 +91,14 @@ class Trainer:
     """
 
     def __init__(self, model, *, min_batch: int = 10, start_method: str | None = None) -> None:
-        for name in ("update", "snapshot", "num_models", "input_dim", "output_dim"):
+        for name in ("update", "predict", "is_initialized"):
             if not hasattr(model, name):
-                raise TypeError(f"model must be an initialised SolarGP-like regressor; it lacks {name!r}")
+                raise TypeError(f"model must be a streaming regressor; {type(model).__name__} lacks {name!r}")
+        if not model.is_initialized:
+            raise ValueError("the model must be initialised before its trainer starts")
         self.min_batch = as_count(min_batch, "min_batch", minimum=1)
         self._input_dim, self._output_dim = model.input_dim, model.output_dim
-        self._snapshot = model.snapshot()
+        self._snapshot = _predictor(model)
         self.model = None
         self.reports: list[UpdateReport] = []
         """Reports of the updates received so far, oldest first."""
@@ -125,7 +130,7 @@ class Trainer:
         self._inbox.put((X, Y))
 
     def snapshot(self):
-        """The newest snapshot the trainer has sent (the initial model's until its first update)."""
+        """The newest predictor the trainer has sent (the initial model's until its first update)."""
         self._receive(block=False)
         return self._snapshot
 
@@ -181,6 +186,11 @@ class Trainer:
                 raise TrainerError(f"the trainer process failed:\n{payload}")
 
 
+def _predictor(model):
+    """What the control side predicts with: the model's snapshot, or the model (copied when sent)."""
+    return model.snapshot() if callable(getattr(model, "snapshot", None)) else model
+
+
 def _train(model, inbox, outbox, min_batch: int) -> None:
     """The trainer process: learn batches of at least ``min_batch`` pairs until told to stop."""
     try:
@@ -214,7 +224,7 @@ def _train(model, inbox, outbox, min_batch: int) -> None:
                         break
                     continue
                 report = UpdateReport(num_pairs, time.perf_counter() - start, model.num_models)
-                outbox.put(("update", (report, model.snapshot())))
+                outbox.put(("update", (report, _predictor(model))))
                 inputs.clear()
                 outputs.clear()
             if stopping:
@@ -246,7 +256,7 @@ def run_parallel_teleop(
     sends the reached pair to the trainer and sleeps until the next tick. Results vary from run to run
     with the machine's timing: how many pairs each update gets depends on how long updates take.
 
-    :param model: an uninitialised SolarGP-like regressor (``initialize``, ``update``, ``snapshot``).
+    :param model: an uninitialised streaming regressor (SolarGP or a baseline); see :class:`Trainer`.
     :param rate_hz: command rate [Hz].
     :param min_batch: the fewest pairs one update learns.
     :param start_method: see :class:`Trainer`.
@@ -255,8 +265,6 @@ def run_parallel_teleop(
         at its last step), and the trained model.
     """
     _check_interface(model, robot)
-    if not callable(getattr(model, "snapshot", None)):
-        raise TypeError(f"the parallel runtime predicts through snapshots; {type(model).__name__} has none")
     if not _is_real(rate_hz) or not 0 < rate_hz < np.inf:
         raise ValueError(f"rate_hz must be a positive finite number, got {rate_hz!r}")
     waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
@@ -319,7 +327,7 @@ def run_parallel_teleop(
             models_now = account(trainer.reports, seen, step - 1, models_now)
             num_models[step - 1] = models_now
         update_seconds = [r.seconds for r in trainer.reports if not r.failed]
-    predictor = trained.snapshot()
+    predictor = _predictor(trained)
     if frozen_pass:
         start = time.perf_counter()
         for i, x in enumerate(waypoints):
