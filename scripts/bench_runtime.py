@@ -1,21 +1,21 @@
 """Prediction at control rate while a trainer process learns: the parallel runtime on a Table I case.
 
-Runs the case with :func:`solar_gp.teleop.run_parallel_teleop` at ``--rate`` Hz and prints the latency
-of every prediction while the trainer was busy beside it (training passes) against the frozen pass
-(trainer stopped), the updates the trainer managed, and the tracking RMSE per pass beside the
-sequential loop's on the same case and seed.
+Runs the case in the parallel runtime (:func:`solar_gp.teleop.run_parallel_teleop`) at ``--rate`` Hz
+and prints the latency of every prediction while the trainer was busy beside it (training passes)
+against the frozen pass (trainer stopped), the updates the trainer managed, and the tracking RMSE per
+pass beside the sequential loop's on the same case and seed.
 
     python scripts/bench_runtime.py [--config configs/table1/pentagon.yaml] [--rate 50 100] [--seed 0]
 """
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from solar_gp.experiment.config import load_config
-from solar_gp.experiment.runner import TeleopConfig, build_model, build_robot, build_waypoints, run_case
-from solar_gp.teleop import run_parallel_teleop
+from solar_gp.experiment.runner import TeleopConfig, run_case
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -35,11 +35,7 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     case = load_config(TeleopConfig, args.config)
-    robot = build_robot(case.robot)
-    q0 = np.asarray(case.q0, dtype=float)
-    waypoints = build_waypoints(case.trajectory, robot.fk(q0[np.newaxis, :])[0])
-    loop = case.loop
-    sequential = run_case(case, args.seed)
+    sequential = run_case(replace(case, loop=replace(case.loop, rate_hz=None)), args.seed)
     print(f"case {case.name}, seed {args.seed}: RMSE per pass [mm], last is frozen")
     print(f"  sequential loop: {np.round(sequential.pass_rmse * 1e3, 2)}, {sequential.num_models[-1]} models")
     print(
@@ -47,25 +43,13 @@ def main():
         f"{'frozen: median p99 max':>24s} {'updates':>7s} {'update [s]':>10s} {'models':>6s}  RMSE per pass"
     )
     for rate in args.rate:
-        result, model = run_parallel_teleop(
-            build_model(case.model, args.seed),
-            robot,
-            waypoints,
-            q0=q0,
-            rate_hz=rate,
-            num_init=loop.num_init,
-            init_jitter_degrees=loop.init_jitter_degrees,
-            min_batch=loop.train_every,
-            num_train_passes=loop.num_train_passes,
-            lowpass_coefficient=loop.lowpass_coefficient,
-            rng=args.seed,
-        )
+        result = run_case(replace(case, loop=replace(case.loop, rate_hz=rate)), args.seed)
         training = result.pass_index < result.num_train_passes
         passes = np.round(result.pass_rmse * 1e3, 2)
         print(
             f"{rate:9.0f} {latency(result.predict_seconds[training]):>44s} "
             f"{latency(result.predict_seconds[~training]):>24s} {result.update_steps.size:7d} "
-            f"{np.median(result.update_seconds):10.3f} {model.num_models:6d}  {passes}"
+            f"{np.median(result.update_seconds):10.3f} {result.num_models[-1]:6d}  {passes}"
         )
 
 

@@ -101,22 +101,17 @@ def test_bad_pairs_are_refused_before_they_reach_the_trainer():
         Trainer(CountingModel(), min_batch=0)
 
 
-def test_parallel_teleop_learns_while_it_tracks():
+def small_circle_run(model):
+    """A 3-link arm along a 5 cm circle of 25 waypoints: two training passes at 50 Hz and a frozen one."""
     robot = PlanarArm([0.4, 0.35, 0.25])
     q0 = np.array([0.3, 0.9, 0.9])
-    start = robot.fk(q0[np.newaxis, :])[0]
-    waypoints = circle(radius=0.05, centre=start - [0.05, 0.0], num_points=25)
-    result, model = run_parallel_teleop(
-        SolarGP(10, 0.8, max_iters=10, seed=0),
-        robot,
-        waypoints,
-        q0=q0,
-        rate_hz=50.0,
-        num_init=15,
-        min_batch=5,
-        num_train_passes=2,
-        rng=0,
-    )
+    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
+    options = {"q0": q0, "rate_hz": 50.0, "num_init": 15, "min_batch": 5, "num_train_passes": 2, "rng": 0}
+    return run_parallel_teleop(model, robot, waypoints, **options)
+
+
+def test_parallel_teleop_learns_while_it_tracks():
+    result, model = small_circle_run(SolarGP(10, 0.8, max_iters=10, seed=0))
     summary = result.summary()
     assert result.errors.shape == (75,) and result.num_passes == 3
     assert summary["num_updates"] >= 2 and summary["num_failed_updates"] == 0
@@ -127,20 +122,7 @@ def test_parallel_teleop_learns_while_it_tracks():
 
 
 def test_parallel_teleop_runs_a_baseline_through_copies_of_the_model():
-    robot = PlanarArm([0.4, 0.35, 0.25])
-    q0 = np.array([0.3, 0.9, 0.9])
-    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=20)
-    result, model = run_parallel_teleop(
-        StreamingSparseGP(10, max_iters=10, seed=0),
-        robot,
-        waypoints,
-        q0=q0,
-        rate_hz=50.0,
-        num_init=15,
-        min_batch=5,
-        num_train_passes=2,
-        rng=0,
-    )
+    result, model = small_circle_run(StreamingSparseGP(10, max_iters=10, seed=0))
     assert isinstance(model, StreamingSparseGP) and result.summary()["num_updates"] >= 1
     assert result.summary()["frozen_rmse"] < result.summary()["first_pass_rmse"]
 

@@ -162,10 +162,7 @@ def run_teleop(
         rng,
     )
 
-    encoder = AngleEncoder(robot.num_joints)
-    q_init = robot.jitter(q0, num_init, init_jitter_degrees, np.random.default_rng(rng))
-    model.initialize(robot.fk(q_init), encoder.encode(q_init))
-    logger.info("initialised %s on %d jittered pairs about q0", type(model).__name__, num_init)
+    encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
 
     trainer = _Trainer(model, use_snapshot and hasattr(model, "snapshot"))
     num_passes = num_train_passes + int(frozen_pass)
@@ -192,23 +189,16 @@ def run_teleop(
             trainer.update(step - 1)
             num_models[step - 1] = model.num_models
 
-    reached = robot.fk(joint_commands)
-    targets = np.tile(waypoints, (num_passes, 1))
-    result = TeleopResult(
-        targets=targets,
-        reached=reached,
-        errors=tracking_errors(targets, reached),
-        joint_commands=joint_commands,
-        pass_index=np.repeat(np.arange(num_passes), waypoints.shape[0]),
-        num_models=num_models,
-        predict_seconds=predict_seconds,
-        update_steps=np.array(trainer.update_steps, dtype=int),
-        update_seconds=np.array(trainer.update_seconds, dtype=float),
-        failed_update_steps=np.array(trainer.failed_update_steps, dtype=int),
-        new_model_steps=np.array(trainer.new_model_steps, dtype=int),
-        num_train_passes=int(num_train_passes),
-        frozen_pass=bool(frozen_pass),
-        inducing_inputs=_inducing_inputs(model),
+    result = _result(
+        model,
+        robot,
+        waypoints,
+        joint_commands,
+        num_models,
+        predict_seconds,
+        (trainer.update_steps, trainer.update_seconds, trainer.failed_update_steps, trainer.new_model_steps),
+        num_train_passes,
+        frozen_pass,
     )
     logger.info(
         "teleoperation done: pass RMSE %s m, %d model(s)",
@@ -216,6 +206,49 @@ def run_teleop(
         model.num_models,
     )
     return result
+
+
+def _initialize(model, robot: Arm, q0: np.ndarray, num_init: int, degrees: float, rng) -> AngleEncoder:
+    """Initialise ``model`` on ``num_init`` poses jittered about q0; the encoder of its outputs."""
+    encoder = AngleEncoder(robot.num_joints)
+    q_init = robot.jitter(q0, num_init, degrees, np.random.default_rng(rng))
+    model.initialize(robot.fk(q_init), encoder.encode(q_init))
+    logger.info("initialised %s on %d jittered pairs about q0", type(model).__name__, num_init)
+    return encoder
+
+
+def _result(
+    model,
+    robot: Arm,
+    waypoints: np.ndarray,
+    joint_commands: np.ndarray,
+    num_models: np.ndarray,
+    predict_seconds: np.ndarray,
+    updates: tuple[list, list, list, list],
+    num_train_passes: int,
+    frozen_pass: bool,
+) -> TeleopResult:
+    """The :class:`TeleopResult` of a run; ``updates`` = (steps, seconds, failed steps, new-model steps)."""
+    num_passes = num_train_passes + int(frozen_pass)
+    reached = robot.fk(joint_commands)
+    targets = np.tile(waypoints, (num_passes, 1))
+    update_steps, update_seconds, failed_steps, new_model_steps = updates
+    return TeleopResult(
+        targets=targets,
+        reached=reached,
+        errors=tracking_errors(targets, reached),
+        joint_commands=joint_commands,
+        pass_index=np.repeat(np.arange(num_passes), waypoints.shape[0]),
+        num_models=num_models,
+        predict_seconds=predict_seconds,
+        update_steps=np.array(update_steps, dtype=int),
+        update_seconds=np.array(update_seconds, dtype=float),
+        failed_update_steps=np.array(failed_steps, dtype=int),
+        new_model_steps=np.array(new_model_steps, dtype=int),
+        num_train_passes=int(num_train_passes),
+        frozen_pass=bool(frozen_pass),
+        inducing_inputs=_inducing_inputs(model),
+    )
 
 
 def _joint_command(

@@ -27,19 +27,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..encoding import AngleEncoder
-from ..metrics import tracking_errors
 from ..robots.kinematics import Arm
 from ..validation import as_count, as_matrix, matching_rows
 from .loop import (
     UPDATE_ERRORS,
-    TeleopResult,
     _check_interface,
     _check_options,
     _check_start_pose,
-    _inducing_inputs,
+    _initialize,
     _is_real,
     _joint_command,
+    _result,
 )
 
 __all__ = ["Trainer", "TrainerError", "UpdateReport", "run_parallel_teleop"]
@@ -281,9 +279,7 @@ def run_parallel_teleop(
         rng,
     )
 
-    encoder = AngleEncoder(robot.num_joints)
-    q_init = robot.jitter(q0, num_init, init_jitter_degrees, np.random.default_rng(rng))
-    model.initialize(robot.fk(q_init), encoder.encode(q_init))
+    encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
     num_passes = num_train_passes + int(frozen_pass)
     num_steps = num_passes * waypoints.shape[0]
     joint_commands = np.empty((num_steps, robot.num_joints))
@@ -339,23 +335,16 @@ def run_parallel_teleop(
             step += 1
             time.sleep(max(0.0, start + (i + 1) * period - time.perf_counter()))
 
-    reached = robot.fk(joint_commands)
-    targets = np.tile(waypoints, (num_passes, 1))
-    result = TeleopResult(
-        targets=targets,
-        reached=reached,
-        errors=tracking_errors(targets, reached),
-        joint_commands=joint_commands,
-        pass_index=np.repeat(np.arange(num_passes), waypoints.shape[0]),
-        num_models=num_models,
-        predict_seconds=predict_seconds,
-        update_steps=np.array(update_steps, dtype=int),
-        update_seconds=np.array(update_seconds, dtype=float),
-        failed_update_steps=np.array(failed_steps, dtype=int),
-        new_model_steps=np.array(new_model_steps, dtype=int),
-        num_train_passes=int(num_train_passes),
-        frozen_pass=bool(frozen_pass),
-        inducing_inputs=_inducing_inputs(trained),
+    result = _result(
+        trained,
+        robot,
+        waypoints,
+        joint_commands,
+        num_models,
+        predict_seconds,
+        (update_steps, update_seconds, failed_steps, new_model_steps),
+        num_train_passes,
+        frozen_pass,
     )
     logger.info(
         "parallel teleoperation done: pass RMSE %s m, %d update(s), %d model(s)",
