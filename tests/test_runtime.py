@@ -75,8 +75,17 @@ def test_a_failed_update_keeps_its_pairs_for_the_next():
         trainer.submit(np.zeros((2, 2)), np.zeros((2, 1)))
     assert trainer.reports[0].failed and "not positive definite" in trainer.reports[0].message
     assert [r.num_pairs for r in trainer.reports[1:]] == [5] and not trainer.reports[1].failed
-    assert trainer.model.learned == 5
+    assert trainer.model.learned == 5 and trainer.unlearned[0].shape == (0, 2)
     assert trainer.snapshot().value == 5.0
+
+
+def test_pairs_a_failed_last_update_could_not_learn_come_back():
+    with Trainer(CountingModel(failures=1), min_batch=10, start_method="fork") as trainer:
+        trainer.submit(np.ones((3, 2)), np.full((3, 1), 2.0))
+    X, Y = trainer.unlearned
+    np.testing.assert_array_equal(X, np.ones((3, 2)))
+    np.testing.assert_array_equal(Y, np.full((3, 1), 2.0))
+    assert trainer.reports[-1].failed and trainer.model.learned == 0
 
 
 def test_a_crash_in_the_trainer_is_raised_with_its_traceback():

@@ -100,6 +100,8 @@ class Trainer:
         self.model = None
         self.reports: list[UpdateReport] = []
         """Reports of the updates received so far, oldest first."""
+        self.unlearned = (np.empty((0, self._input_dim)), np.empty((0, self._output_dim)))
+        """After ``close``: the pairs ``(X, Y)`` the last update failed to learn (none normally)."""
         context = multiprocessing.get_context(start_method)
         self._inbox = context.Queue()
         self._outbox = context.Queue()
@@ -134,6 +136,8 @@ class Trainer:
 
     def close(self, timeout: float = 600.0):
         """Learn the pairs still waiting (whatever their number), stop the process, return the model.
+
+        If that last update fails, its pairs are kept in ``unlearned`` (and its report says so).
 
         :param timeout: seconds to wait for the last update and the model [s].
         :raises TrainerError: if the process failed or did not answer within ``timeout``.
@@ -178,7 +182,7 @@ class Trainer:
                 if snapshot is not None:
                     self._snapshot = snapshot
             elif kind == "model":
-                self.model = payload
+                self.model, self.unlearned = payload
             else:
                 self.terminate()
                 raise TrainerError(f"the trainer process failed:\n{payload}")
@@ -227,7 +231,12 @@ def _train(model, inbox, outbox, min_batch: int) -> None:
                 outputs.clear()
             if stopping:
                 break
-        outbox.put(("model", model))
+        unlearned = (
+            (np.vstack(inputs), np.vstack(outputs))
+            if inputs
+            else (np.empty((0, model.input_dim)), np.empty((0, model.output_dim)))
+        )
+        outbox.put(("model", (model, unlearned)))
     except Exception:
         outbox.put(("error", traceback.format_exc()))
 
