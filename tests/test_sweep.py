@@ -21,6 +21,7 @@ def test_sweep_stores_resumes_and_summarizes(tmp_path, monkeypatch):
     assert [(r.model.name, r.seed) for r in runs] == [("solar", 0), ("solar", 1), ("exact", 0), ("exact", 1)]
     records = execute_all(runs, tmp_path)
     assert all(run.path(tmp_path).exists() for run in runs)
+    assert not list(tmp_path.rglob("*.partial")), "records are written atomically"
     table = summarize(records)
     assert table[("pentagon", "exact")]["seeds"] == (2, 0.0)
     mean, std = table[("pentagon", "solar")]["frozen_rmse"]

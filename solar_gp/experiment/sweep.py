@@ -148,9 +148,12 @@ def _indexed(index: int, run: Run) -> tuple[int, dict]:
 
 
 def _store(run: Run, record: dict, out: Path) -> None:
+    """Write ``record`` as the run's file, atomically (an interrupted write leaves no partial file)."""
     path = run.path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2))
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(record, indent=2))
+    partial.replace(path)
     logger.info(
         "%s / %s / seed %d: frozen RMSE %.4f m",
         run.case.name,
