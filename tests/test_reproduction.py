@@ -1,4 +1,4 @@
-"""Slow reproduction runs of the paper's experiments: ``python -m pytest -m slow`` (about 4 minutes).
+"""Slow reproduction runs of the paper's experiments: ``python -m pytest -m slow`` (about 3 minutes).
 
 Table I targets, each case over its three seeds: the frozen pass at or below the paper's RMSE, no
 worse than the last training pass (the published code's frozen pass was 3-5 times worse, its
