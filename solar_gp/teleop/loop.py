@@ -148,19 +148,20 @@ def run_teleop(
     :param rng: numpy Generator or seed for the initial jitter.
     :returns: the run's :class:`TeleopResult`.
     """
-    _check_interface(model, robot)
-    waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
-    q0 = _check_start_pose(q0, robot)
-    _check_options(
+    waypoints, q0 = _check_run(
+        model,
+        robot,
+        waypoints,
+        q0,
         num_init,
         init_jitter_degrees,
-        train_every,
         num_train_passes,
         frozen_pass,
         lowpass_coefficient,
-        use_snapshot,
         rng,
     )
+    as_count(train_every, "train_every", minimum=1)
+    _check_flag(use_snapshot, "use_snapshot")
 
     encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
 
@@ -365,21 +366,28 @@ def _check_start_pose(q0, robot: Arm) -> np.ndarray:
     return q0
 
 
-def _check_options(
+def _check_run(
+    model,
+    robot,
+    waypoints,
+    q0,
     num_init,
     init_jitter_degrees,
-    train_every,
     num_train_passes,
     frozen_pass,
     lowpass_coefficient,
-    use_snapshot,
     rng,
-) -> None:
-    """Raise a ``ValueError`` naming the first of :func:`run_teleop`'s options that is invalid."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Check what every teleoperation loop takes, raising an error that names the first bad argument.
+
+    :returns: ``(waypoints, q0)`` as arrays, [P, d] and [n].
+    """
+    _check_interface(model, robot)
+    waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
+    q0 = _check_start_pose(q0, robot)
     as_count(num_init, "num_init", minimum=1)
     if not _is_real(init_jitter_degrees) or not 0 <= init_jitter_degrees < np.inf:
         raise ValueError(f"init_jitter_degrees must be finite and non-negative, got {init_jitter_degrees!r}")
-    as_count(train_every, "train_every", minimum=1)
     as_count(num_train_passes, "num_train_passes", minimum=0)
     _check_flag(frozen_pass, "frozen_pass")
     if num_train_passes == 0 and not frozen_pass:
@@ -388,10 +396,10 @@ def _check_options(
         _is_real(lowpass_coefficient) and 0.0 < lowpass_coefficient <= 1.0
     ):
         raise ValueError(f"lowpass_coefficient must lie in (0, 1] or be None, got {lowpass_coefficient!r}")
-    _check_flag(use_snapshot, "use_snapshot")
     is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
     if not (rng is None or is_seed or isinstance(rng, np.random.Generator)):
         raise ValueError(f"rng must be a numpy Generator, a non-negative integer seed or None, got {rng!r}")
+    return waypoints, q0
 
 
 def _is_real(value) -> bool:

@@ -31,9 +31,7 @@ from ..robots.kinematics import Arm
 from ..validation import as_count, as_matrix, matching_rows
 from .loop import (
     UPDATE_ERRORS,
-    _check_interface,
-    _check_options,
-    _check_start_pose,
+    _check_run,
     _initialize,
     _is_real,
     _joint_command,
@@ -271,22 +269,21 @@ def run_parallel_teleop(
         the steps at which each update's snapshot was first used (the last training pass's final update
         at its last step), and the trained model.
     """
-    _check_interface(model, robot)
-    if not _is_real(rate_hz) or not 0 < rate_hz < np.inf:
-        raise ValueError(f"rate_hz must be a positive finite number, got {rate_hz!r}")
-    waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
-    q0 = _check_start_pose(q0, robot)
-    as_count(min_batch, "min_batch", minimum=1)
-    _check_options(
+    waypoints, q0 = _check_run(
+        model,
+        robot,
+        waypoints,
+        q0,
         num_init,
         init_jitter_degrees,
-        min_batch,
         num_train_passes,
         frozen_pass,
         lowpass_coefficient,
-        True,
         rng,
     )
+    if not _is_real(rate_hz) or not 0 < rate_hz < np.inf:
+        raise ValueError(f"rate_hz must be a positive finite number, got {rate_hz!r}")
+    as_count(min_batch, "min_batch", minimum=1)
 
     encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
     num_passes = num_train_passes + int(frozen_pass)
