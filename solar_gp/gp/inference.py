@@ -107,15 +107,17 @@ def streaming_vfe(
     :param likelihood: a ``GPy.likelihoods.Gaussian``.
     :param prior: the old posterior summary, or None for the first batch.
     :returns: ``(posterior, log_marginal, grad_dict, handoff)``; ``grad_dict`` holds ``dL_dKuu`` (for
-        ``K(U)``, ``U = [Z; Z_a]``, or ``U = Z`` with no old inducing inputs), ``dL_dKbf``, ``dL_dKdiag``
-        and ``dL_dthetaL``.
+        ``K(U)``, ``U = [Z; Z_a]``, or ``U = Z`` with no old inducing inputs), ``dL_dKbf``, ``dL_dKdiag``,
+        ``dL_dthetaL`` and the ``layout`` (:class:`KernelLayout`) the kernel was evaluated with, which
+        routes the gradients back.
     """
     N, R = Y.shape
     s2 = likelihood.variance.item()
     has_old = prior is not None and prior.num_inducing > 0
 
     M = Z.shape[0]
-    Kuu, Kbf, Kff_diag = KernelLayout.of(X, Z, prior).blocks(kern, X)  # [M_b + M_a]^2, [M_b, N], [N]
+    layout = KernelLayout.of(X, Z, prior)
+    Kuu, Kbf, Kff_diag = layout.blocks(kern, X)  # [M_b + M_a]^2, [M_b, N], [N]
     Kbb = linalg.add_jitter(Kuu[:M, :M])  # [M_b, M_b]
     Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")
     A = linalg.solve_lower(Lb, Kbf)  # [M_b, N]
@@ -166,6 +168,7 @@ def streaming_vfe(
         "dL_dKdiag": np.full(N, -0.5 * R / s2),
         "dL_dthetaL": -0.5 * N * R / s2
         + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
+        "layout": layout,
     }
 
     posterior = Posterior(

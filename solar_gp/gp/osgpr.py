@@ -7,7 +7,7 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .inference import KernelLayout, StreamingVFE
+from .inference import StreamingVFE
 from .linalg import single_threaded
 from .streaming import StreamingPrior
 
@@ -69,8 +69,7 @@ class OSGPR(SparseGP):
         """Route the bound's gradients to the kernel, Z and the noise through the bound's kernel layout."""
         g = self.grad_dict
         self.likelihood.update_gradients(g["dL_dthetaL"])
-        layout = KernelLayout.of(self.X, self.Z.values, self.prior)
-        self.kern.gradient, self.Z.gradient = layout.gradients(
+        self.kern.gradient, self.Z.gradient = g["layout"].gradients(
             self.kern, self.X, g["dL_dKuu"], g["dL_dKbf"], g["dL_dKdiag"]
         )
 
