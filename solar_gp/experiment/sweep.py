@@ -47,17 +47,17 @@ class Run:
             json.dumps({"config": to_mapping(self.case), "model_config": to_mapping(self.model)})
         )
 
-    def is_stored(self, out: Path) -> bool:
-        """Whether ``out`` holds this run's result, made with this run's case and model configs."""
+    def stored_record(self, out: Path) -> dict | None:
+        """This run's record in ``out`` if it was made with this run's case and model configs, else None."""
         path = self.path(out)
         if not path.exists():
-            return False
+            return None
         record = json.loads(path.read_text())
         stored = {key: record.get(key) for key in ("config", "model_config")}
         if stored != self.configs():
             logger.info("%s was stored with another config: running it again", path)
-            return False
-        return True
+            return None
+        return record
 
 
 def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[Run]:
@@ -131,7 +131,14 @@ def execute_all(
         workers instead (needs the ``dask`` extra: ``pip install "solar_gp[dask]"``).
     :param progress: show a progress bar (tqdm, on a terminal only).
     """
-    todo = [run for run in runs if force or not run.is_stored(out)]
+    records = {}  # path -> record
+    todo = []
+    for run in runs:
+        record = None if force else run.stored_record(out)
+        if record is None:
+            todo.append(run)
+        else:
+            records[run.path(out)] = record
     logger.info("%d of %d runs to do (%d stored)", len(todo), len(runs), len(runs) - len(todo))
     with _backend(scheduler):
         results = joblib.Parallel(n_jobs=-1 if scheduler else n_jobs, return_as="generator_unordered")(
@@ -139,7 +146,8 @@ def execute_all(
         )
         for i, record in tqdm(results, total=len(todo), disable=None if progress else True, unit="run"):
             _store(todo[i], record, out)
-    return [json.loads(run.path(out).read_text()) for run in runs]
+            records[todo[i].path(out)] = record
+    return [records[run.path(out)] for run in runs]
 
 
 def _indexed(index: int, run: Run) -> tuple[int, dict]:
