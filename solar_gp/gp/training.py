@@ -10,6 +10,7 @@ sin/cos-encoded joint angles).
 from __future__ import annotations
 
 import GPy
+import paramz
 
 from .linalg import single_threaded_blas
 
@@ -18,10 +19,26 @@ NOISE_CEILING = 1e6
 
 
 def floor_noise(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR) -> None:
-    """Constrain the likelihood's variance to [floor, NOISE_CEILING] (in place), raising it to the floor."""
-    if likelihood.variance.item() < floor:
+    """Constrain the likelihood's variance to [floor, NOISE_CEILING] (in place), raising it to the floor.
+
+    A likelihood already so constrained (a copy of a floored one, as every streaming update makes) is
+    left alone: re-constraining costs two evaluations of the model's bound.
+    """
+    variance = likelihood.variance
+    if variance.item() < floor:
         likelihood.variance = 2.0 * floor
-    likelihood.variance.constrain_bounded(floor, NOISE_CEILING, warning=False)
+    if not _is_bounded(variance, floor, NOISE_CEILING):
+        variance.constrain_bounded(floor, NOISE_CEILING, warning=False)
+
+
+def _is_bounded(parameter, lower: float, upper: float) -> bool:
+    """Whether the (scalar) parameter's only constraint is the logistic transform onto [lower, upper]."""
+    transforms = list(parameter.constraints.properties())
+    return (
+        len(transforms) == 1
+        and isinstance(transforms[0], paramz.transformations.Logistic)
+        and (transforms[0].lower, transforms[0].upper) == (lower, upper)
+    )
 
 
 def train(model: GPy.core.GP, max_iters: int) -> None:
