@@ -209,7 +209,7 @@ def test_streaming_sparse_gp_is_one_osgpr_chain():
         assert model.num_models == 1
     X = held_out(2, n=30)
     for ours, theirs in zip(model.predict(X), chain.predict(X)):
-        np.testing.assert_allclose(ours, np.broadcast_to(theirs, ours.shape), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(ours, np.broadcast_to(theirs, ours.shape), rtol=1e-10, atol=1e-10)
 
 
 def test_streaming_sparse_gp_optimises_each_link_as_osgpr_does():

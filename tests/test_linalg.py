@@ -49,3 +49,27 @@ def test_cholesky_solves_and_logdet():
 def test_cholesky_failure_names_the_matrix():
     with pytest.raises(linalg.NotPositiveDefiniteError, match="my matrix"):
         linalg.cholesky(np.array([[1.0, 2.0], [2.0, 1.0]]), "my matrix")
+
+
+def test_factor_is_lower_triangular_and_inverse_symmetric():
+    rng = np.random.default_rng(1)
+    B = rng.standard_normal((6, 6))
+    L = linalg.cholesky(B @ B.T + 6 * np.eye(6))
+    assert np.all(np.triu(L, 1) == 0.0)
+    inverse = linalg.cho_inverse(L)
+    assert np.array_equal(inverse, inverse.T)
+
+
+def test_solves_accept_empty_blocks_and_non_contiguous_input():
+    rng = np.random.default_rng(2)
+    L = linalg.cholesky(np.diag([1.0, 4.0, 9.0]))
+    assert linalg.solve_lower(L, np.zeros((3, 0))).shape == (3, 0)
+    assert linalg.solve_lower(np.zeros((0, 0)), np.zeros((0, 2))).shape == (0, 2)
+    assert linalg.cho_inverse(np.zeros((0, 0))).shape == (0, 0)
+    rhs = rng.standard_normal((4, 3))[::-1].T[:, :2]  # a strided, transposed view: [3, 2]
+    np.testing.assert_allclose(linalg.solve_lower(L, rhs), rhs / np.array([[1.0], [2.0], [3.0]]))
+
+
+def test_singular_triangular_factor_raises():
+    with pytest.raises(np.linalg.LinAlgError, match="diagonal entry 2"):
+        linalg.solve_lower(np.array([[1.0, 0.0], [1.0, 0.0]]), np.ones((2, 1)))

@@ -12,7 +12,7 @@ import functools
 from collections.abc import Callable, Iterator
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import lapack
 import threadpoolctl
 
 _DEFAULT_JITTER = 1e-6
@@ -91,23 +91,42 @@ def cholesky(K: np.ndarray, name: str = "matrix") -> np.ndarray:
     """
     if K.shape[0] == 0:
         return np.zeros((0, 0))
-    try:
-        return scipy.linalg.cholesky(K, lower=True, check_finite=False)
-    except np.linalg.LinAlgError as err:
+    L, info = lapack.dpotrf(K, lower=1, clean=1)
+    if info != 0:
+        reason = f"leading minor {info} is not positive" if info > 0 else f"LAPACK dpotrf error {info}"
         raise NotPositiveDefiniteError(
-            f"{name} ({K.shape[0]}x{K.shape[1]}) is not positive definite at jitter {_jitter:g}: {err}. "
+            f"{name} ({K.shape[0]}x{K.shape[1]}) is not positive definite at jitter {_jitter:g}: {reason}. "
             "Inducing inputs may be too close together; solar_gp.set_jitter() raises the jitter."
-        ) from None
+        )
+    return L
+
+
+def _solve_triangular(L: np.ndarray, B: np.ndarray, trans: int) -> np.ndarray:
+    """``op(L)^-1 B`` for lower-triangular L [M, M], B [M, K]; op is the transpose when ``trans``.
+
+    LAPACK's dtrtrs directly: these solves run a dozen times per bound evaluation on matrices of a few
+    dozen rows, where ``scipy.linalg.solve_triangular``'s argument handling costs more than the solve.
+    """
+    if L.shape[0] == 0 or B.shape[1] == 0:
+        return np.zeros((L.shape[1], B.shape[1]))
+    X, info = lapack.dtrtrs(L, B, lower=1, trans=trans)
+    if info != 0:
+        raise np.linalg.LinAlgError(
+            f"triangular solve failed: diagonal entry {info} of the factor is zero"
+            if info > 0
+            else f"LAPACK dtrtrs error {info}"
+        )
+    return X
 
 
 def solve_lower(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``L^-1 B`` for lower-triangular L: [M, M], B: [M, K]."""
-    return scipy.linalg.solve_triangular(L, B, lower=True, check_finite=False)
+    return _solve_triangular(L, B, trans=0)
 
 
 def solve_lower_transpose(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``L^-T B`` for lower-triangular L: [M, M], B: [M, K]."""
-    return scipy.linalg.solve_triangular(L, B, lower=True, trans="T", check_finite=False)
+    return _solve_triangular(L, B, trans=1)
 
 
 def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -117,8 +136,12 @@ def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def cho_inverse(L: np.ndarray) -> np.ndarray:
     """``(L L')^-1`` as a symmetric [M, M] matrix, from the lower Cholesky factor L (for gradients only)."""
-    Linv = solve_lower(L, np.eye(L.shape[0]))
-    return Linv.T @ Linv
+    if L.shape[0] == 0:
+        return np.zeros((0, 0))
+    lower, info = lapack.dpotri(L, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"inverse from Cholesky factor failed: LAPACK dpotri info {info}")
+    return np.tril(lower) + np.tril(lower, -1).T
 
 
 def logdet_from_cholesky(L: np.ndarray) -> float:
