@@ -57,8 +57,10 @@ def test_grid_runs_cover_every_combination_and_seed():
 def test_runs_on_a_dask_cluster_are_stored_by_the_caller(tmp_path):
     runs = grid_runs([tiny_case(seeds=(0,))], {"w_gen": [0.5, 0.9]})
     local = execute_all(runs, tmp_path / "local")
+    # One thread per worker, as the README asks: BLAS limits are process-wide (runs sharing a process
+    # may train on a multi-threaded BLAS and round differently from the local runs).
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
     ) as cluster:
         on_dask = execute_all(runs, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert all(run.path(tmp_path / "dask").exists() for run in runs)
@@ -71,3 +73,11 @@ def test_runs_on_a_dask_cluster_are_stored_by_the_caller(tmp_path):
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="cannot reach the Dask scheduler at 'tcp://127.0.0.1:1'"):
         execute_all(grid_runs([tiny_case(seeds=(0,))], {}), tmp_path, scheduler="tcp://127.0.0.1:1")
+
+
+def test_summary_keeps_only_the_metrics_every_record_has():
+    old = {"case": "c", "model": "m", "summary": {"frozen_rmse": 1.0}}
+    new = {"case": "c", "model": "m", "summary": {"frozen_rmse": 3.0, "last_train_pass_update_seconds": 0.1}}
+    table = summarize([old, new])
+    assert table[("c", "m")]["frozen_rmse"] == (2.0, 1.0)
+    assert "last_train_pass_update_seconds" not in table[("c", "m")]
