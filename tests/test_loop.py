@@ -2,6 +2,7 @@
 bookkeeping (update schedule, retry after a failed update, snapshots, filter, clipping) on fake models."""
 
 import logging
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -323,6 +324,18 @@ def test_passes_without_a_frozen_pass_or_without_training(arm):
     summary = frozen_only.summary()
     assert np.isnan(summary["last_train_pass_rmse"]) and np.isnan(summary["median_update_seconds"])
     assert summary["frozen_rmse"] == summary["first_pass_rmse"]
+
+
+def test_last_training_pass_update_time_is_the_median_over_that_pass(arm):
+    result = run_teleop(
+        FakeModel(Q0), arm, pentagon_path(arm, 6), q0=Q0, train_every=3, num_train_passes=2, rng=0
+    )
+    assert result.update_steps.tolist() == [2, 5, 8, 11]  # two updates in each training pass
+    timed = replace(result, update_seconds=np.array([1.0, 2.0, 4.0, 8.0]))
+
+    summary = timed.summary()
+    assert summary["last_train_pass_update_seconds"] == 6.0
+    assert summary["median_update_seconds"] == 3.0
 
 
 def test_inducing_inputs_of_a_model_without_any_are_empty(arm):

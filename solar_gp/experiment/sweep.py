@@ -97,7 +97,7 @@ def grid_runs(
 
 def execute(run: Run) -> dict:
     """Run one triple; its record (summary, per-pass RMSE, per-step errors, the steps of updates and
-    of new models, the frozen pass, inducing inputs, configs)."""
+    update durations, the steps of new models, the frozen pass, inducing inputs, configs)."""
     result = run_case(run.case, run.seed, run.model)
     frozen = result.pass_index == result.pass_index.max()
     return {
@@ -108,6 +108,7 @@ def execute(run: Run) -> dict:
         "pass_rmse": result.pass_rmse.tolist(),
         "errors": result.errors.tolist(),
         "update_steps": result.update_steps.tolist(),
+        "update_seconds": result.update_seconds.tolist(),
         "new_model_steps": result.new_model_steps.tolist(),
         "last_pass": {"targets": result.targets[frozen].tolist(), "reached": result.reached[frozen].tolist()},
         "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
@@ -192,7 +193,11 @@ def _backend(scheduler: str | None) -> Iterator[None]:
 
 
 def summarize(records: list[dict]) -> dict:
-    """Mean and spread over seeds of each (case, model): {(case, model): {metric: (mean, std)}}."""
+    """Mean and spread over seeds of each (case, model): {(case, model): {metric: (mean, std)}}.
+
+    A metric is summarised where every record of the group has it (records stored by an older
+    version of the package may lack newer ones).
+    """
     grouped: dict[tuple[str, str], list[dict]] = {}
     for record in records:
         grouped.setdefault((record["case"], record["model"]), []).append(record["summary"])
@@ -201,6 +206,7 @@ def summarize(records: list[dict]) -> dict:
         table[key] = {
             metric: (float(np.mean(values)), float(np.std(values)))
             for metric in summaries[0]
+            if all(metric in summary for summary in summaries)
             for values in [[s[metric] for s in summaries]]
         }
         table[key]["seeds"] = (len(summaries), 0.0)

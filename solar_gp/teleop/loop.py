@@ -92,9 +92,12 @@ class TeleopResult:
 
         :returns: ``first_pass_rmse``, ``last_train_pass_rmse``, ``frozen_rmse``, ``max_error`` [m];
             ``num_models`` at the end, ``num_updates``, ``num_failed_updates``;
-            ``median_predict_seconds``, ``median_update_seconds``.
+            ``median_predict_seconds``, ``median_update_seconds`` (over the run) and
+            ``last_train_pass_update_seconds`` (the median over the last training pass, where the
+            models have seen the most data).
         """
         pass_rmse = self.pass_rmse
+        last_pass = self.pass_index[self.update_steps] == self.num_train_passes - 1
         return {
             "first_pass_rmse": float(pass_rmse[0]),
             "last_train_pass_rmse": float(pass_rmse[self.num_train_passes - 1])
@@ -106,10 +109,14 @@ class TeleopResult:
             "num_updates": int(self.update_steps.size),
             "num_failed_updates": int(self.failed_update_steps.size),
             "median_predict_seconds": float(np.median(self.predict_seconds)),
-            "median_update_seconds": float(np.median(self.update_seconds))
-            if self.update_seconds.size
-            else float("nan"),
+            "median_update_seconds": _median(self.update_seconds),
+            "last_train_pass_update_seconds": _median(self.update_seconds[last_pass]),
         }
+
+
+def _median(values: np.ndarray) -> float:
+    """The median of ``values``, NaN when there are none."""
+    return float(np.median(values)) if values.size else float("nan")
 
 
 def run_teleop(
