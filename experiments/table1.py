@@ -48,10 +48,27 @@ def with_baselines(case: TeleopConfig) -> TeleopConfig:
 
 
 def cell(table, key, metric, scale=1000.0, digits=2):
-    if key not in table:
+    if metric not in table.get(key, {}):
         return "-"
     mean, std = table[key][metric]
     return f"{mean * scale:.{digits}f} ({std * scale:.{digits}f})"
+
+
+def print_update_costs(table, cases) -> None:
+    """SolarGP's update time against the SGPR refit's, over the run and over the last training pass."""
+    metrics = ("median_update_seconds", "last_train_pass_update_seconds")
+    print("\nUpdate time [s], mean (std) over seeds of each run's median: whole run | last training pass")
+    print(f"{'case':9s} {'SolarGP':>29s} {'SGPR refit':>29s} {'refit / SolarGP':>16s}")
+    for case in cases:
+        keys = [(case.name, case.model.name), (case.name, "SGPR refit")]
+        cells = [" | ".join(cell(table, key, metric, 1.0, 3) for metric in metrics) for key in keys]
+        ratios = [
+            f"{table[keys[1]][metric][0] / table[keys[0]][metric][0]:.1f}"
+            if all(metric in table.get(key, {}) for key in keys)
+            else "-"
+            for metric in metrics
+        ]
+        print(f"{case.name:9s} {cells[0]:>29s} {cells[1]:>29s} {' | '.join(ratios):>16s}")
 
 
 def main() -> None:
@@ -116,6 +133,7 @@ def main() -> None:
                 seconds = cell(table, key, "median_update_seconds", scale=1.0)
                 row.append(f"{cell(table, key, 'frozen_rmse')} {seconds}")
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
+        print_update_costs(table, cases)
     first = [
         r
         for r in records
