@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 
 from .experiment.config import load_config, parse_grid
+from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.runner import TeleopConfig, run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
-from .experiment.sweep import execute_all, grid_runs, summarize
+from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 
 DEFAULT_COMMAND = "run"
 
@@ -95,6 +96,43 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot(args: argparse.Namespace) -> int:
+    """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store."""
+    records = load_records(args.store)
+    seed = min(record["seed"] for record in records) if args.seed is None else args.seed
+
+    def wanted(record: dict) -> bool:
+        own_model = all(
+            record["model_config"][key] == record["config"]["model"][key] for key in ("kind", "params")
+        )
+        return (
+            (own_model if args.model is None else record["model"] == args.model)
+            and record["seed"] == seed
+            and (args.cases is None or record["case"] in args.cases)
+        )
+
+    chosen = [record for record in records if wanted(record)]
+    if not chosen:
+        available = sorted({(record["model"], record["seed"]) for record in records})
+        model = "each case's own model" if args.model is None else f"model {args.model!r}"
+        cases = f", cases {args.cases}" if args.cases else ""
+        raise ValueError(
+            f"no record of {model}, seed {seed}{cases} in {str(args.store)!r}; "
+            f"it holds (model, seed) {available}"
+        )
+    labels = {record["model"] for record in chosen}
+    label = labels.pop() if len(labels) == 1 else "own"
+    out = args.out or Path(args.store) / f"{args.figure}_{label}_seed{seed}.png"
+    if args.figure == "paths":
+        figure = plot_teleop_paths(chosen, out)
+    else:
+        rates = {record["config"]["loop"].get("rate_hz") for record in chosen}
+        rate_hz = args.rate_hz or (rates.pop() if len(rates) == 1 else None)
+        figure = plot_error_timeline(chosen, rate_hz, out)
+    print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record['case'] for record in chosen)})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``solar-gp``."""
     parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__)
@@ -130,6 +168,15 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", type=Path, default=Path("results") / "sweep", help="the result store")
     sweep.add_argument("--force", action="store_true", help="rerun runs already stored")
     sweep.set_defaults(run=_sweep)
+    plot = commands.add_parser("plot", help="Fig. 4 paths or Fig. 5 error timelines from a result store")
+    plot.add_argument("store", type=Path, help="a result store, e.g. results/table1")
+    plot.add_argument("--figure", choices=("paths", "timeline"), default="paths")
+    plot.add_argument("--model", help="the label of the model to draw (default: each case's own model)")
+    plot.add_argument("--seed", type=int, help="the seed of the records to draw (default: the smallest)")
+    plot.add_argument("--cases", nargs="+", help="the cases to draw (default: all in the store)")
+    plot.add_argument("--rate-hz", type=float, help="timeline: steps per second (default: the configs')")
+    plot.add_argument("--out", type=Path, help="the PNG (default: <store>/<figure>_<label>_seed<k>.png)")
+    plot.set_defaults(run=_plot)
     return parser
 
 

@@ -77,3 +77,52 @@ def test_bad_sweep_grid_is_a_usage_error(tmp_path, capsys, grid, message):
         cli.main(["sweep", "--config", str(small_case(tmp_path)), "--out", str(tmp_path), "--grid", *grid])
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    """A result store of the tiny case, two seeds."""
+    root = tmp_path_factory.mktemp("plot")
+    config = small_case(root)
+    assert (
+        cli.main(["sweep", "--config", str(config), "--seeds", "0", "1", "--out", str(root / "store")]) == 0
+    )
+    return root / "store"
+
+
+@pytest.mark.parametrize("figure", ["paths", "timeline"])
+def test_plot_draws_a_figure_of_the_stored_runs(store, tmp_path, capsys, figure):
+    out = tmp_path / f"{figure}.png"
+    assert cli.main(["plot", str(store), "--figure", figure, "--seed", "1", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"wrote {out} (1 run(s): tiny)" in capsys.readouterr().out
+
+
+def test_plot_defaults_to_the_smallest_seed_inside_the_store(store, capsys):
+    assert cli.main(["plot", str(store)]) == 0
+    assert (store / "paths_solar_seed0.png").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--model", "exact"], "no record of model 'exact', seed 0"),
+        (["--cases", "helix"], "no record of each case's own model, seed 0, cases ['helix']"),
+        (["--seed", "7"], "it holds (model, seed) [('solar', 0), ('solar', 1)]"),
+        (["--figure", "surface"], "invalid choice: 'surface'"),
+    ],
+)
+def test_plot_with_nothing_to_draw_is_a_usage_error(store, capsys, argv, message):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["plot", str(store), *argv])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_plot_of_a_missing_store_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["plot", str(tmp_path / "nowhere")])
+    assert "is not a directory" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["plot", str(tmp_path)])
+    assert "holds no record" in capsys.readouterr().err

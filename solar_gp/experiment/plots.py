@@ -80,29 +80,30 @@ def plot_teleop_paths(records: list[dict], path: str | Path) -> Path:
     return _save(fig, path)
 
 
-def plot_error_timeline(records: list[dict], rate_hz: float, path: str | Path) -> Path:
+def plot_error_timeline(records: list[dict], rate_hz: float | None, path: str | Path) -> Path:
     """Fig. 5: tracking error against time for each record, a tick at each update and new model.
 
     :param records: run records of :func:`solar_gp.experiment.sweep.execute`, one panel each.
-    :param rate_hz: the command rate, to turn steps into seconds.
+    :param rate_hz: the command rate, to turn steps into seconds; None plots against steps.
     :param path: where to write the PNG.
     """
+    scale = 1.0 if rate_hz is None else rate_hz
     fig, axes = plt.subplots(len(records), 1, figsize=(10, 2.6 * len(records)), squeeze=False)
     for axis, record in zip(axes[:, 0], records):
         errors = np.asarray(record["errors"]) * 1000.0
-        seconds = np.arange(errors.size) / rate_hz
+        seconds = np.arange(errors.size) / scale
         axis.plot(seconds, errors, "-", color="tab:blue", linewidth=0.8, label="tracking error")
         top = errors.max()
-        updates = np.asarray(record["update_steps"], dtype=int) / rate_hz
-        new_models = np.asarray(record["new_model_steps"], dtype=int) / rate_hz
+        updates = np.asarray(record["update_steps"], dtype=int) / scale
+        new_models = np.asarray(record["new_model_steps"], dtype=int) / scale
         axis.plot(updates, np.full(updates.size, 1.04 * top), "|", color="tab:green", label="update")
         axis.plot(new_models, np.full(new_models.size, 1.1 * top), "v", color="tab:red", label="new model")
         passes = len(record["pass_rmse"])
         for p in range(1, passes):
-            axis.axvline(p * errors.size / passes / rate_hz, color="0.7", linewidth=0.8)
+            axis.axvline(p * errors.size / passes / scale, color="0.7", linewidth=0.8)
         rmse = ", ".join(f"{value * 1000:.1f}" for value in record["pass_rmse"])
         axis.set_title(f"{record['case']} / {record['model']}: RMSE per pass {rmse} mm", fontsize=9)
         axis.set_ylabel("error [mm]")
         axis.legend(fontsize=7, loc="upper right")
-    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 0].set_xlabel("step" if rate_hz is None else "time [s]")
     return _save(fig, path)

@@ -60,6 +60,21 @@ class Run:
         return record
 
 
+def load_records(out: Path) -> list[dict]:
+    """Every record stored in the result store ``out`` (``<case>/<model>_seed<k>.json``), sorted by
+    (case, model, seed).
+
+    :raises ValueError: when ``out`` is not a directory or holds no record.
+    """
+    out = Path(out)
+    if not out.is_dir():
+        raise ValueError(f"result store {str(out)!r} is not a directory")
+    records = [json.loads(path.read_text()) for path in sorted(out.glob("*/*.json"))]
+    if not records:
+        raise ValueError(f"result store {str(out)!r} holds no record (<case>/<model>_seed<k>.json)")
+    return sorted(records, key=lambda record: (record["case"], record["model"], record["seed"]))
+
+
 def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[Run]:
     """Every (case, model, seed): the case's own model, then its baselines, over their seeds."""
     return [

@@ -12,8 +12,8 @@ import functools
 from collections.abc import Callable, Iterator
 
 import numpy as np
-from scipy.linalg import lapack
 import threadpoolctl
+from scipy.linalg import lapack
 
 _DEFAULT_JITTER = 1e-6
 _jitter = _DEFAULT_JITTER
