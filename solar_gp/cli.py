@@ -7,11 +7,15 @@ import logging
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from .experiment import benchmarks
 from .experiment.config import load_config, parse_grid
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.runner import TeleopConfig, run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
+from .local.mixture import WEIGHTING_RULES
 
 DEFAULT_COMMAND = "run"
 
@@ -133,6 +137,73 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_predict(args: argparse.Namespace) -> int:
+    """Print prediction latencies: the snapshot against GPy's predict, one query and a batch."""
+    result = benchmarks.predict_latency(
+        num_models=args.models,
+        num_inducing=args.inducing,
+        input_dim=args.input_dim,
+        num_outputs=args.outputs,
+        batch=args.batch,
+        repeats=args.repeats,
+        weighting=args.weighting,
+        seed=args.seed,
+    )
+
+    def fmt(ns: float) -> str:
+        return f"{ns / 1e3:9.1f} us" if ns < 1e6 else f"{ns / 1e6:9.2f} ms"
+
+    print(
+        f"K={args.models} models, M={args.inducing} inducing, d={args.input_dim}, R={args.outputs}, "
+        f"weighting={args.weighting!r}"
+    )
+    width = max(len(name) for name in result.times_ns)
+    print(f"{'':{width}}  {'median':>12}  {'p90':>12}  {'calls':>6}")
+    for name, times in result.times_ns.items():
+        print(f"{name:{width}}  {fmt(np.median(times))}  {fmt(np.percentile(times, 90))}  {len(times):6d}")
+    single, gpy_one, gpy_loop = (np.median(times) for times in list(result.times_ns.values())[:3])
+    print(f"one GPy predict (1 model) / snapshot predict ({args.models} models): {gpy_one / single:.1f}x")
+    print(f"GPy loop over {args.models} models / snapshot predict: {gpy_loop / single:.1f}x")
+    difference = result.max_abs_difference
+    print(f"max |snapshot - reference| over {args.batch} queries (mean and var): {difference:.1e}")
+    return 0
+
+
+def _bench_update(args: argparse.Namespace) -> int:
+    """Print a SolarGP update's time against the SGPR refit's after more and more pairs."""
+    rows = benchmarks.update_cost(
+        args.pairs,
+        batch=args.batch,
+        repeats=args.repeats,
+        num_inducing=args.inducing,
+        max_iters=args.max_iters,
+        refit_max_iters=args.refit_max_iters,
+    )
+    print(
+        f"update of {args.batch} pairs, M={args.inducing}: SolarGP (median of {args.repeats}, "
+        f"{args.max_iters} iterations per model) against SGPR refit on all data (median of "
+        f"{min(3, args.repeats)}, "
+        f"at most {args.refit_max_iters} iterations)"
+    )
+    print(
+        f"{'pairs seen':>10s} {'models':>7s} {'SolarGP [s]':>12s} {'SGPR refit [s]':>15s} "
+        f"{'refit evals':>12s} {'refit/SolarGP':>14s}"
+    )
+    for row in rows:
+        print(
+            f"{row.pairs_seen:10d} {row.num_models:7d} {row.solar_seconds:12.3f} {row.refit_seconds:15.3f} "
+            f"{row.refit_evaluations:12d} {row.refit_seconds / row.solar_seconds:14.1f}"
+        )
+    first, last = rows[0], rows[-1]
+    solar_growth = last.solar_seconds / first.solar_seconds
+    refit_growth = last.refit_seconds / first.refit_seconds
+    print(
+        f"growth {first.pairs_seen} -> {last.pairs_seen} pairs: SolarGP x{solar_growth:.2f}, "
+        f"SGPR refit x{refit_growth:.2f}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``solar-gp``."""
     parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__)
@@ -177,6 +248,26 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--rate-hz", type=float, help="timeline: steps per second (default: the configs')")
     plot.add_argument("--out", type=Path, help="the PNG (default: <store>/<figure>_<label>_seed<k>.png)")
     plot.set_defaults(run=_plot)
+    bench = commands.add_parser("bench", help="speed benchmarks: prediction latency, update cost")
+    benches = bench.add_subparsers(dest="benchmark", required=True)
+    predict = benches.add_parser("predict", help="the snapshot's predict against GPy's, one process")
+    predict.add_argument("--models", type=int, default=10, help="number of local models K")
+    predict.add_argument("--inducing", type=int, default=25, help="inducing inputs per model M")
+    predict.add_argument("--input-dim", type=int, default=3, help="input dimension d")
+    predict.add_argument("--outputs", type=int, default=8, help="output dimension R")
+    predict.add_argument("--batch", type=int, default=1000, help="queries in the batched call")
+    predict.add_argument("--repeats", type=int, default=20000, help="timed single-query calls")
+    predict.add_argument("--weighting", choices=WEIGHTING_RULES, default="precision")
+    predict.add_argument("--seed", type=int, default=0)
+    predict.set_defaults(run=_bench_predict)
+    update = benches.add_parser("update", help="a SolarGP update against SGPR refit, as data grows")
+    update.add_argument("--pairs", type=int, nargs="+", default=[330, 1000, 5000, 20000], help="pairs seen")
+    update.add_argument("--batch", type=int, default=10, help="pairs per timed update")
+    update.add_argument("--repeats", type=int, default=5, help="timed SolarGP updates per size (median)")
+    update.add_argument("--inducing", type=int, default=25)
+    update.add_argument("--max-iters", type=int, default=10, help="SolarGP iterations per model")
+    update.add_argument("--refit-max-iters", type=int, default=200, help="cap on the refit's iterations")
+    update.set_defaults(run=_bench_update)
     return parser
 
 

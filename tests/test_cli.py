@@ -126,3 +126,40 @@ def test_plot_of_a_missing_store_is_a_usage_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         cli.main(["plot", str(tmp_path)])
     assert "holds no record" in capsys.readouterr().err
+
+
+def test_bench_update_prints_both_costs_at_every_size(capsys):
+    argv = ["bench", "update", "--pairs", "40", "60", "--batch", "5", "--repeats", "1", "--max-iters", "2"]
+    assert cli.main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "median of 1" in lines[0] and "at most 200 iterations" in lines[0]
+    rows = [line.split() for line in lines[2:4]]
+    assert [int(row[0]) for row in rows] == [40, 60]
+    for row in rows:
+        solar, refit, evaluations, ratio = float(row[2]), float(row[3]), int(row[4]), float(row[5])
+        assert solar > 0 and refit > 0 and 0 < evaluations <= 400
+        assert ratio == pytest.approx(refit / solar, abs=0.1)
+    assert lines[4].startswith("growth 40 -> 60 pairs")
+
+
+def test_bench_predict_prints_every_timing_and_the_agreement(capsys):
+    argv = ["bench", "predict", "--models", "3", "--inducing", "5", "--repeats", "40", "--batch", "20"]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "snapshot.predict, 1 query" in out and "GPy predict looped over the 3 models" in out
+    difference = float(out.rsplit(":", 1)[1])
+    assert difference < 1e-8
+
+
+@pytest.mark.parametrize("pairs", [["20", "40"], ["60", "40"]])
+def test_bench_update_rejects_bad_pair_counts(capsys, pairs):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["bench", "update", "--pairs", *pairs])
+    assert exit_info.value.code == 2
+    assert "pairs must be increasing counts of at least 30" in capsys.readouterr().err
+
+
+def test_bench_needs_a_benchmark(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["bench"])
+    assert exit_info.value.code == 2
