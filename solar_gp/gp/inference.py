@@ -14,7 +14,10 @@ A GPy kernel call costs far more than its arithmetic at these sizes, so :class:`
 few as it can: one symmetric call on the stacked inputs ``[Z; Z_a]`` gives Kbb, Kba and Kaa, and for a
 batch no larger than ``M_b + M_a`` the batch is stacked too, so one call gives Kbf and diag(Kff) as
 well; the gradients go back the same way, as one matrix over the stacked inputs (each block's gradient
-in its upper-right place, zeros below the diagonal blocks).
+in its upper-right place, zeros below the diagonal blocks). The stacked inputs are a paramz ``ObsAr``,
+as a GPy model's own X is: GPy's kernels cache their intermediate results (scaled distances) for
+observable inputs only, and with a plain array each kernel call recomputed them several times (the
+kernel calls of one evaluation took 0.46 ms instead of 0.16 ms).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from GPy.inference.latent_function_inference import LatentFunctionInference
 from GPy.inference.latent_function_inference.posterior import Posterior
+from paramz import ObsAr
 
 from . import linalg
 from .streaming import StreamingPrior
@@ -46,7 +50,7 @@ class KernelLayout(NamedTuple):
     a larger batch is evaluated against Z separately so that memory stays O(N M).
     """
 
-    U: np.ndarray  # [M_b + M_a (+ N), d]
+    U: ObsAr  # [M_b + M_a (+ N), d]
     num_new: int  # M_b
     num_inducing: int  # M_b + M_a
     data_stacked: bool
@@ -59,7 +63,7 @@ class KernelLayout(NamedTuple):
         data_stacked = 0 < X.shape[0] <= num_inducing
         if data_stacked:
             rows.append(X)
-        return cls(np.vstack(rows), Z.shape[0], num_inducing, data_stacked)
+        return cls(ObsAr(np.vstack(rows)), Z.shape[0], num_inducing, data_stacked)
 
     def blocks(self, kern, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Kuu, Kbf, Kff_diag)``: K([Z; Z_a]) [M, M], K(Z, X) [M_b, N] and diag K(X, X) [N]."""
