@@ -7,6 +7,7 @@ combination (at ``--max-iters`` optimiser iterations per update when given) and 
 the first-pass and frozen-pass RMSE and the number of models. Runs are stored under --out and resumed.
 
     python scripts/bench_local_choices.py [--w-gen 0.98] [--max-iters 200] [--jobs 2] [--cases pentagon star]
+                                          [--configs configs/larger_pentagon.yaml]
 """
 
 import argparse
@@ -20,7 +21,7 @@ from solar_gp.experiment.sweep import Run, execute_all, summarize
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
-WEIGHTINGS = ("paper", "inverse_variance", "precision", "nearest")
+WEIGHTINGS = ("paper", "inverse_variance", "precision", "nearest", "local_precision")
 SEEDINGS = ("hyperparameters", "posterior")
 
 
@@ -29,7 +30,8 @@ def main():
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--w-gen", type=float, default=0.98)
-    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
+    parser.add_argument("--cases", nargs="*", default=list(CASES), choices=CASES)
+    parser.add_argument("--configs", nargs="+", default=[], type=Path, help="further case YAML files")
     parser.add_argument("--weightings", nargs="+", default=list(WEIGHTINGS))
     parser.add_argument("--seedings", nargs="+", default=list(SEEDINGS))
     parser.add_argument(
@@ -38,7 +40,8 @@ def main():
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "local_choices")
     args = parser.parse_args()
-    cases = [load_config(TeleopConfig, ROOT / "configs" / "table1" / f"{name}.yaml") for name in args.cases]
+    paths = [ROOT / "configs" / "table1" / f"{name}.yaml" for name in args.cases] + args.configs
+    cases = [load_config(TeleopConfig, path) for path in paths]
     combos = list(product(args.weightings, args.seedings))
     runs = []
     for case in cases:

@@ -18,6 +18,7 @@ from solar_gp.experiment.runner import (
 )
 
 CONFIGS = sorted((Path(__file__).resolve().parent.parent / "configs" / "table1").glob("*.yaml"))
+LARGER = sorted((Path(__file__).resolve().parent.parent / "configs").glob("larger_*.yaml"))
 
 
 def test_every_table1_case_is_shipped():
@@ -43,6 +44,30 @@ def test_shipped_case_runs_shrunk_and_tracks(path):
     assert result.pass_rmse.shape == (3,)
     assert summary["frozen_rmse"] < 0.01, summary
     assert summary["frozen_rmse"] <= summary["first_pass_rmse"]
+
+
+def test_larger_paths_start_at_the_start_pose_and_stay_in_reach_of_their_table1_arm():
+    assert {path.stem for path in LARGER} == {"larger_pentagon", "larger_star", "larger_helix"}
+    for path in LARGER:
+        case = load_config(TeleopConfig, path)
+        table1 = load_config(
+            TeleopConfig, path.parent / "table1" / f"{path.stem.removeprefix('larger_')}.yaml"
+        )
+        assert (case.robot, case.q0, case.model, case.loop) == (
+            table1.robot,
+            table1.q0,
+            table1.model,
+            table1.loop,
+        )
+        robot = build_robot(case.robot)
+        start = robot.fk(np.asarray(case.q0)[None, :])[0]
+        waypoints = build_waypoints(case.trajectory, start)
+        np.testing.assert_allclose(waypoints[0], start, atol=1e-9)
+        assert np.linalg.norm(waypoints, axis=1).max() < 0.95 * robot.reach
+        assert (
+            np.ptp(waypoints, axis=0).max()
+            > 1.4 * np.ptp(build_waypoints(table1.trajectory, start), axis=0).max()
+        )
 
 
 def test_build_model_errors():

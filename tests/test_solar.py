@@ -179,7 +179,14 @@ def test_cap_with_drop_counts_and_warns(caplog):
 
 @pytest.mark.parametrize(
     "weighting, top_k",
-    [("paper", None), ("nearest", None), ("top_k", 2), ("inverse_variance", None), ("precision", None)],
+    [
+        ("paper", None),
+        ("nearest", None),
+        ("top_k", 2),
+        ("inverse_variance", None),
+        ("precision", None),
+        ("local_precision", None),
+    ],
 )
 def test_snapshot_equals_predict(weighting, top_k):
     solar = grown(
@@ -189,6 +196,33 @@ def test_snapshot_equals_predict(weighting, top_k):
     for Xs in (np.array([[1.3]]), np.linspace(-2, 6, 1000)[:, None]):
         for ours, theirs in zip(snapshot.predict(Xs), solar.predict(Xs)):
             np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-10)
+
+
+def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_distance():
+    """p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k, checked against the mixture computed by hand."""
+    solar = grown(
+        SolarGP(num_inducing=6, w_gen=0.8, weighting="local_precision", max_iters=MAX_ITERS, seed=0), 5
+    )
+    assert solar.num_models >= 3
+    Xs = np.linspace(-0.5, 4.5, 9)[:, None]
+    d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K] squared W-distances, d = 1
+    d2_gen = -2.0 * np.log(solar.w_gen)  # w_k = exp(-d_k^2 / 2) equals w_gen at d_gen
+    predictions = [model.predict(Xs) for model in solar.local_models]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K]
+    p = np.exp(-solar_module.LOCAL_PRECISION_SHARPNESS * d2 / d2_gen) / V
+    p /= p.sum(axis=1, keepdims=True)
+    expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
+
+    np.testing.assert_allclose(solar.predict(Xs)[0], expected, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("w_gen, limit", [(1.0, "nearest"), (0.0, "precision")])
+def test_local_precision_at_the_ends_of_w_gen_is_its_limit(w_gen, limit):
+    solar = grown(SolarGP(num_inducing=6, w_gen=w_gen, weighting="local_precision", max_iters=2, seed=0), 3)
+    reference = grown(SolarGP(num_inducing=6, w_gen=w_gen, weighting=limit, max_iters=2, seed=0), 3)
+    Xs = np.linspace(0, 3, 7)[:, None]
+    for ours, theirs in zip(solar.predict(Xs), reference.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12)
 
 
 def test_predict_shapes_and_positive_variance():
@@ -207,6 +241,7 @@ def test_predict_shapes_and_positive_variance():
         ({"w_gen": 1.5}, "w_gen"),
         ({"weighting": "magic"}, "weighting"),
         ({"weighting": "top_k"}, "top_k"),
+        ({"weighting": "local_precision", "top_k": 2}, "top_k"),
         ({"max_models": 0}, "max_models"),
         ({"on_cap": "ignore"}, "on_cap"),
         ({"new_model_seeding": "both"}, "new_model_seeding"),

@@ -31,7 +31,7 @@ class GrowingSineConfig:
     num_inducing: int = 10
     base_inducing: int | None = 30  # None: num_inducing
     w_gen: float = 0.5
-    weighting: str = "precision"
+    weighting: str = "local_precision"
     max_iters: int = 100
     seed: int = 0
 

@@ -3,6 +3,13 @@
 from .mixture import WEIGHTING_RULES, mixture_predict
 from .partition import Partition
 from .snapshot import PredictorSnapshot
-from .solar import SolarGP
+from .solar import SOLAR_WEIGHTING_RULES, SolarGP
 
-__all__ = ["WEIGHTING_RULES", "Partition", "PredictorSnapshot", "SolarGP", "mixture_predict"]
+__all__ = [
+    "SOLAR_WEIGHTING_RULES",
+    "WEIGHTING_RULES",
+    "Partition",
+    "PredictorSnapshot",
+    "SolarGP",
+    "mixture_predict",
+]

@@ -20,7 +20,7 @@ from ..gp.linalg import single_threaded
 from ..gp.osgpr import next_inducing_inputs
 from ..gp.training import train
 from ..validation import as_count, as_matrix, matching_rows
-from .mixture import check_rule, mixture_predict
+from .mixture import WEIGHTING_RULES, check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
 from .snapshot import PredictorSnapshot
 
@@ -28,6 +28,12 @@ logger = logging.getLogger(__name__)
 
 SEEDING_RULES = ("hyperparameters", "posterior")
 """How a new local model starts (see :class:`SolarGP`)."""
+
+SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
+"""The mixture rules of :mod:`solar_gp.local.mixture`, and ``"local_precision"``, which depends on w_gen."""
+
+LOCAL_PRECISION_SHARPNESS = 4.0
+"""``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see :class:`SolarGP`)."""
 
 
 @dataclass(frozen=True)
@@ -48,11 +54,19 @@ class SolarGP:
     :param w_gen: new-model threshold of §III-2: a pair opens a model when max_k w_k < w_gen (eq. 11).
     :param kernel: GPy kernel with a ``lengthscale`` (copied for every model); ``RBF(d, ARD=True)`` by
         default. Its lengthscales in the base model define the metric W.
-    :param weighting: mixture rule, one of :data:`solar_gp.local.mixture.WEIGHTING_RULES`. The default
-        ``"precision"`` (``w_k / V_k`` over all models) replaces the paper's eq. (17) (``"paper"``,
-        ``w_k exp(-V_k)``), which barely separates a good model from a bad one when variances are small:
-        on the Table I cases with several local models eq. (17) was 1.7 to 230 times worse in the frozen
-        pass (``scripts/bench_local_choices.py``, README "Measured choices").
+    :param weighting: mixture rule: ``"local_precision"`` (the default) or one of
+        :data:`solar_gp.local.mixture.WEIGHTING_RULES`. ``"local_precision"`` is ``"precision"``
+        (``w_k / V_k``) with proximity measured in units of the model-generation distance:
+        ``p_k ∝ w_k^g / V_k``, ``g = c / (-log w_gen)`` (``c = LOCAL_PRECISION_SHARPNESS``), that is
+        ``exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from centre k, where a pair
+        at ``d_gen`` from every centre opens a model. At a high w_gen every ``w_k`` is close to 1 and
+        plain ``"precision"`` blends in confident models trained elsewhere; ``"nearest"`` (the largest
+        ``w_k`` alone) ignores how well the nearest model is trained. On the Table I cases and three
+        larger paths at w_gen 0.98, ``"local_precision"`` was 2-4 times better than ``"precision"`` in
+        every case and better than or level with ``"nearest"``; on the growing sine (w_gen 0.5) it was
+        better than both on three seeds of three (README "Measured choices"). The paper's eq. (17)
+        (``"paper"``, ``w_k exp(-V_k)``) barely separates a good model from a bad one when variances
+        are small: on the Table I cases it was 1.7 to 230 times worse than ``"precision"``.
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
         would open a model goes to the nearest one (``on_cap="nearest"``), or is left out of every local
@@ -84,7 +98,7 @@ class SolarGP:
         w_gen: float = 0.8,
         *,
         kernel=None,
-        weighting: str = "precision",
+        weighting: str = "local_precision",
         top_k: int | None = None,
         max_models: int | None = None,
         on_cap: str = "nearest",
@@ -99,7 +113,12 @@ class SolarGP:
         as_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
         if not 0.0 <= w_gen <= 1.0:
             raise ValueError(f"w_gen must be in [0, 1], got {w_gen!r}")
-        check_rule(weighting, top_k)
+        if weighting == "local_precision":
+            check_rule("precision", top_k)
+        elif weighting in WEIGHTING_RULES:
+            check_rule(weighting, top_k)
+        else:
+            raise ValueError(f"unknown weighting rule {weighting!r}; valid rules are {SOLAR_WEIGHTING_RULES}")
         if max_models is not None:
             as_count(max_models, "max_models")
         if on_cap not in CAP_POLICIES:
@@ -243,23 +262,40 @@ class SolarGP:
     # ------------------------------------------------------------------ prediction
 
     def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Mixture prediction over the local models (eq. 17 by default).
+        """Mixture prediction over the local models, weighted by the ``weighting`` rule.
 
         :param X: [N, d] queries.
         :returns: ``(mean, var)``, each [N, R]; ``var`` is the variance of the mixture, noise included.
         """
         state = self._require_state()
         X = as_matrix(X, "X", columns=self.input_dim)
+        rule, metric = self._mixture_rule()
         return mixture_predict(
-            state.local, state.partition.centers, self.W, X, weighting=self.weighting, top_k=self.top_k
+            state.local, state.partition.centers, metric, X, weighting=rule, top_k=self.top_k
         )
 
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
         state = self._require_state()
+        rule, metric = self._mixture_rule()
         return PredictorSnapshot.from_models(
-            state.local, state.partition.centers, self.W, weighting=self.weighting, top_k=self.top_k
+            state.local, state.partition.centers, metric, weighting=rule, top_k=self.top_k
         )
+
+    def _mixture_rule(self) -> tuple[str, np.ndarray]:
+        """The rule of :mod:`~solar_gp.local.mixture` and the metric [d] the mixture weighs with.
+
+        ``"local_precision"`` is ``"precision"`` under the metric ``g W``: ``w_k^g`` is the proximity
+        of eq. (11) under ``g W``. Its limits: at w_gen 1 (``g`` infinite) the nearest model alone; at
+        w_gen 0 no second model ever opens, and plain precision weighting is as good as any.
+        """
+        if self.weighting != "local_precision":
+            return self.weighting, self.W
+        if self.w_gen >= 1.0:
+            return "nearest", self.W
+        if self.w_gen <= 0.0:
+            return "precision", self.W
+        return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(self.w_gen) * self.W
 
     # ------------------------------------------------------------------ state
 
