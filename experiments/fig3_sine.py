@@ -4,6 +4,7 @@ python experiments/fig3_sine.py [--config configs/fig3_sine.yaml] [--out results
 """
 
 import argparse
+import copy
 import json
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import numpy as np
 from solar_gp.experiment.config import load_config, to_mapping
 from solar_gp.experiment.plots import plot_growing_sine
 from solar_gp.experiment.sine import GrowingSineConfig, run_growing_sine
-from solar_gp.local.mixture import WEIGHTING_RULES, mixture_predict
+from solar_gp.local.solar import SOLAR_WEIGHTING_RULES
 from solar_gp.metrics import rmse
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,11 +38,10 @@ def main() -> None:
         print(f"{name:28s} {error:8.4f} {result.seconds[name]:8.1f}")
     truth = np.sin(result.X_test)
     rules = {}
-    for rule in WEIGHTING_RULES:
-        top_k = 2 if rule == "top_k" else None
-        mean = mixture_predict(
-            solar.local_models, solar.centers, solar.W, result.X_test, weighting=rule, top_k=top_k
-        )[0]
+    for rule in SOLAR_WEIGHTING_RULES:
+        reweighted = copy.copy(solar)  # the same trained models, predicting by another rule
+        reweighted.weighting, reweighted.top_k = rule, 2 if rule == "top_k" else None
+        mean = reweighted.predict(result.X_test)[0]
         rules[rule] = rmse(mean - truth)
         print(f"{'SOLAR-GP, weighting ' + rule:28s} {rules[rule]:8.4f}")
     figure = plot_growing_sine(result, out / "fig3_sine.png")
