@@ -22,6 +22,7 @@ from solar_gp.experiment.sweep import execute_all, runs_of, summarize
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
+REFIT = "SGPR refit"  # the label of the SGPR-refit baseline, whose update time the table compares
 
 
 def with_baselines(case: TeleopConfig) -> TeleopConfig:
@@ -35,7 +36,7 @@ def with_baselines(case: TeleopConfig) -> TeleopConfig:
         case,
         baselines=(
             ModelConfig("streaming_sgp", {"num_inducing": M}, label="streaming SGP"),
-            ModelConfig("batch_sgpr", {"num_inducing": M}, label="SGPR refit"),
+            ModelConfig("batch_sgpr", {"num_inducing": M}, label=REFIT),
             ModelConfig("exact_gp", {"max_points": 400}, label="exact GP (400)", seeds=case.seeds[:1]),
             ModelConfig(
                 "local_gpr",
@@ -60,7 +61,7 @@ def print_update_costs(table, cases) -> None:
     print("\nUpdate time [s], mean (std) over seeds of each run's median: whole run | last training pass")
     print(f"{'case':9s} {'SolarGP':>29s} {'SGPR refit':>29s} {'refit / SolarGP':>16s}")
     for case in cases:
-        keys = [(case.name, case.model.name), (case.name, "SGPR refit")]
+        keys = [(case.name, case.model.name), (case.name, REFIT)]
         cells = [" | ".join(cell(table, key, metric, 1.0, 3) for metric in metrics) for key in keys]
         ratios = [
             f"{table[keys[1]][metric][0] / table[keys[0]][metric][0]:.1f}"

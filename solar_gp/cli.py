@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
 import sys
 from pathlib import Path
@@ -182,8 +183,7 @@ def _bench_update(args: argparse.Namespace) -> int:
     print(
         f"update of {args.batch} pairs, M={args.inducing}: SolarGP (median of {args.repeats}, "
         f"{args.max_iters} iterations per model) against SGPR refit on all data (median of "
-        f"{min(3, args.repeats)}, "
-        f"at most {args.refit_max_iters} iterations)"
+        f"{min(benchmarks.REFIT_REPEATS, args.repeats)}, at most {args.refit_max_iters} iterations)"
     )
     print(
         f"{'pairs seen':>10s} {'models':>7s} {'SolarGP [s]':>12s} {'SGPR refit [s]':>15s} "
@@ -202,6 +202,15 @@ def _bench_update(args: argparse.Namespace) -> int:
         f"SGPR refit x{refit_growth:.2f}"
     )
     return 0
+
+
+def _defaults_of(function) -> dict:
+    """The default of every keyword argument of ``function``, for the options that mirror them."""
+    return {
+        name: parameter.default
+        for name, parameter in inspect.signature(function).parameters.items()
+        if parameter.default is not inspect.Parameter.empty
+    }
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -251,22 +260,37 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="speed benchmarks: prediction latency, update cost")
     benches = bench.add_subparsers(dest="benchmark", required=True)
     predict = benches.add_parser("predict", help="the snapshot's predict against GPy's, one process")
-    predict.add_argument("--models", type=int, default=10, help="number of local models K")
-    predict.add_argument("--inducing", type=int, default=25, help="inducing inputs per model M")
-    predict.add_argument("--input-dim", type=int, default=3, help="input dimension d")
-    predict.add_argument("--outputs", type=int, default=8, help="output dimension R")
-    predict.add_argument("--batch", type=int, default=1000, help="queries in the batched call")
-    predict.add_argument("--repeats", type=int, default=20000, help="timed single-query calls")
-    predict.add_argument("--weighting", choices=WEIGHTING_RULES, default="precision")
-    predict.add_argument("--seed", type=int, default=0)
+    defaults = _defaults_of(benchmarks.predict_latency)
+    predict.add_argument(
+        "--models", type=int, default=defaults["num_models"], help="number of local models K"
+    )
+    predict.add_argument(
+        "--inducing", type=int, default=defaults["num_inducing"], help="inducing inputs per model M"
+    )
+    predict.add_argument("--input-dim", type=int, default=defaults["input_dim"], help="input dimension d")
+    predict.add_argument("--outputs", type=int, default=defaults["num_outputs"], help="output dimension R")
+    predict.add_argument("--batch", type=int, default=defaults["batch"], help="queries in the batched call")
+    predict.add_argument("--repeats", type=int, default=defaults["repeats"], help="timed single-query calls")
+    predict.add_argument("--weighting", choices=WEIGHTING_RULES, default=defaults["weighting"])
+    predict.add_argument("--seed", type=int, default=defaults["seed"])
     predict.set_defaults(run=_bench_predict)
     update = benches.add_parser("update", help="a SolarGP update against SGPR refit, as data grows")
-    update.add_argument("--pairs", type=int, nargs="+", default=[330, 1000, 5000, 20000], help="pairs seen")
-    update.add_argument("--batch", type=int, default=10, help="pairs per timed update")
-    update.add_argument("--repeats", type=int, default=5, help="timed SolarGP updates per size (median)")
-    update.add_argument("--inducing", type=int, default=25)
-    update.add_argument("--max-iters", type=int, default=10, help="SolarGP iterations per model")
-    update.add_argument("--refit-max-iters", type=int, default=200, help="cap on the refit's iterations")
+    defaults = _defaults_of(benchmarks.update_cost)
+    update.add_argument("--pairs", type=int, nargs="+", default=list(defaults["pairs"]), help="pairs seen")
+    update.add_argument("--batch", type=int, default=defaults["batch"], help="pairs per timed update")
+    update.add_argument(
+        "--repeats", type=int, default=defaults["repeats"], help="timed SolarGP updates per size (median)"
+    )
+    update.add_argument("--inducing", type=int, default=defaults["num_inducing"])
+    update.add_argument(
+        "--max-iters", type=int, default=defaults["max_iters"], help="SolarGP iterations per model"
+    )
+    update.add_argument(
+        "--refit-max-iters",
+        type=int,
+        default=defaults["refit_max_iters"],
+        help="cap on the refit's iterations",
+    )
     update.set_defaults(run=_bench_update)
     return parser
 

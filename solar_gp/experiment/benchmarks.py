@@ -139,8 +139,12 @@ def _median_seconds(update, batches) -> float:
     return statistics.median(durations)
 
 
+REFIT_REPEATS = 3
+"""Refits timed at each size by :func:`update_cost` (each after a fresh fit on all pairs so far)."""
+
+
 def update_cost(
-    pairs: list[int],
+    pairs: tuple[int, ...] = (330, 1000, 5000, 20000),
     *,
     batch: int = 10,
     repeats: int = 5,
@@ -154,7 +158,7 @@ def update_cost(
     SolarGP streams the pairs (w_gen 0.5, ``max_iters`` warm-started iterations per model); at each
     count it times ``repeats`` updates (median). The refit is timed as ``BatchSGPR.update`` (all pairs
     so far plus the batch, inducing inputs drawn afresh, up to ``refit_max_iters`` iterations) on
-    the first three of those batches (median), each from a fresh fit on the pairs before it.
+    the first ``REFIT_REPEATS`` of those batches (median), each from a fresh fit on the pairs before it.
 
     :param pairs: increasing counts of pairs seen (each at least 30, the initial batch).
     """
@@ -175,7 +179,7 @@ def update_cost(
         solar_seconds = _median_seconds(solar.update, batches)
         refit = BatchSGPR(num_inducing, max_iters=refit_max_iters, seed=seed)
         refit_seconds, evaluations = [], []
-        for X, Y in batches[:3]:
+        for X, Y in batches[:REFIT_REPEATS]:
             refit.initialize(np.vstack(X_all), np.vstack(Y_all))
             refit_seconds.append(_median_seconds(refit.update, [(X, Y)]))
             evaluations.append(refit.model.optimization_runs[-1].funct_eval)
