@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from .experiment import benchmarks
-from .experiment.config import load_config, parse_grid
+from .experiment.config import TeleopConfig, load_config, parse_grid
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
-from .experiment.runner import TeleopConfig, run_case
+from .experiment.runner import run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .local.mixture import WEIGHTING_RULES

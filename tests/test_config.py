@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import pytest
 
 from solar_gp.experiment.config import from_mapping, load_config, parse_assignments, parse_grid, to_mapping
-from solar_gp.experiment.runner import TeleopConfig
+from solar_gp.experiment.config import TeleopConfig
 
 
 @dataclass(frozen=True)

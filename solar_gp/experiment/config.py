@@ -1,6 +1,8 @@
 """YAML configurations turned into validated, frozen dataclasses at the edge of the library.
 
-A config class is a frozen dataclass whose fields have defaults; :func:`from_mapping` builds one from a
+The classes :class:`TeleopConfig` (with :class:`RobotConfig`, :class:`TrajectoryConfig`,
+:class:`ModelConfig`, :class:`LoopConfig` and :class:`PaperFigures`) are the schema of the case files
+in ``configs/``. A config class is a frozen dataclass whose fields have defaults; :func:`from_mapping` builds one from a
 mapping (nested dataclasses from nested mappings), rejecting unknown keys and values of the wrong type
 with a ``ValueError`` that names the key.
 """
@@ -11,12 +13,104 @@ import dataclasses
 import types
 import typing
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 import yaml
 
 C = TypeVar("C")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The simulated arm: ``planar`` (link_lengths), ``spatial`` (num_links, reach) or ``baxter``."""
+
+    kind: Literal["planar", "spatial", "baxter"] = "planar"
+    link_lengths: tuple[float, ...] = (0.4, 0.35, 0.25)
+    num_links: int = 3
+    reach: float = 1.0
+    active_joints: tuple[str, ...] = ("s0", "s1", "e1", "w1")
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """The commanded path: a shape of :mod:`solar_gp.robots.trajectories` placed relative to FK(q0).
+
+    ``centre_offset`` is the path centre minus the start pose's end-effector position; ``params`` are
+    the shape's own arguments (radius, width, height, turns, normal, rotation, ...).
+    """
+
+    shape: str = "pentagon"
+    num_points: int = 100
+    centre_offset: tuple[float, ...] = (-0.2, 0.0)
+    params: dict[str, Any] = field(default_factory=lambda: {"radius": 0.2})
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """A streaming regressor: ``kind`` names a class of :data:`solar_gp.experiment.runner.MODELS`, ``params``
+    its keyword arguments."""
+
+    kind: str = "solar"
+    params: dict[str, Any] = field(
+        default_factory=lambda: {
+            "num_inducing": 25,
+            "w_gen": 0.98,
+            "weighting": "local_precision",
+            "max_iters": 10,
+        }
+    )  # as configs/table1/pentagon.yaml
+    label: str | None = None
+    seeds: tuple[int, ...] | None = None  # None: the case's seeds
+
+    @property
+    def name(self) -> str:
+        """How tables name this model."""
+        return self.label or self.kind
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """Keyword arguments of :func:`solar_gp.teleop.run_teleop`, or of the parallel runtime.
+
+    ``rate_hz`` None runs the sequential loop (an update every ``train_every`` steps); a rate runs
+    :func:`solar_gp.teleop.run_parallel_teleop` at that command rate, its trainer learning at least
+    ``train_every`` pairs per update (``use_snapshot`` must then be True).
+    """
+
+    num_init: int = 30
+    init_jitter_degrees: float = 5.0
+    train_every: int = 10
+    num_train_passes: int = 3
+    frozen_pass: bool = True
+    lowpass_coefficient: float | None = None
+    use_snapshot: bool = True
+    rate_hz: float | None = None
+
+
+@dataclass(frozen=True)
+class PaperFigures:
+    """What the paper reports for a case (Table I), printed beside ours."""
+
+    rmse: float | None = None
+    num_models: int | None = None
+    num_inducing: int | None = None
+
+
+@dataclass(frozen=True)
+class TeleopConfig:
+    """One sequential teleoperation case; the defaults are the built-in default job (a planar pentagon)."""
+
+    name: str = "pentagon"
+    robot: RobotConfig = RobotConfig()
+    q0: tuple[float, ...] = (0.3, 0.9, 0.9)
+    trajectory: TrajectoryConfig = TrajectoryConfig()
+    model: ModelConfig = ModelConfig()
+    loop: LoopConfig = LoopConfig()
+    seeds: tuple[int, ...] = (0, 1, 2)
+    baselines: tuple[ModelConfig, ...] = ()
+    paper: PaperFigures = PaperFigures()
 
 
 def from_mapping(cls: type[C], mapping: dict[str, Any] | None, *, where: str = "") -> C:

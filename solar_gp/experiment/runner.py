@@ -1,14 +1,14 @@
 """One teleoperation experiment from its config: robot, path, model, loop -> :class:`TeleopResult`.
 
-The config classes here are the YAML schema of ``configs/`` (see :mod:`.config`); :func:`run_case`
-turns one into library objects with plain keyword arguments and runs the sequential loop.
+:func:`run_case` turns a :class:`~solar_gp.experiment.config.TeleopConfig` (the YAML schema of
+``configs/``, defined in :mod:`.config`) into library objects with plain keyword arguments and runs the
+sequential loop or the parallel runtime.
 """
 
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from dataclasses import replace
 
 import numpy as np
 
@@ -17,6 +17,22 @@ from ..local import SolarGP
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
 from ..teleop import TeleopResult, run_parallel_teleop, run_teleop
+from .config import LoopConfig, ModelConfig, PaperFigures, RobotConfig, TeleopConfig, TrajectoryConfig
+
+__all__ = [
+    "MODELS",
+    "LoopConfig",
+    "ModelConfig",
+    "PaperFigures",
+    "RobotConfig",
+    "TeleopConfig",
+    "TrajectoryConfig",
+    "build_model",
+    "build_robot",
+    "build_waypoints",
+    "run_case",
+    "shrunk",
+]
 
 MODELS = {
     "solar": SolarGP,
@@ -26,96 +42,6 @@ MODELS = {
     "local_gpr": baselines.LocalGPR,
 }
 """Model kinds a config may name, and the class each builds."""
-
-
-@dataclass(frozen=True)
-class RobotConfig:
-    """The simulated arm: ``planar`` (link_lengths), ``spatial`` (num_links, reach) or ``baxter``."""
-
-    kind: Literal["planar", "spatial", "baxter"] = "planar"
-    link_lengths: tuple[float, ...] = (0.4, 0.35, 0.25)
-    num_links: int = 3
-    reach: float = 1.0
-    active_joints: tuple[str, ...] = ("s0", "s1", "e1", "w1")
-
-
-@dataclass(frozen=True)
-class TrajectoryConfig:
-    """The commanded path: a shape of :mod:`solar_gp.robots.trajectories` placed relative to FK(q0).
-
-    ``centre_offset`` is the path centre minus the start pose's end-effector position; ``params`` are
-    the shape's own arguments (radius, width, height, turns, normal, rotation, ...).
-    """
-
-    shape: str = "pentagon"
-    num_points: int = 100
-    centre_offset: tuple[float, ...] = (-0.2, 0.0)
-    params: dict[str, Any] = field(default_factory=lambda: {"radius": 0.2})
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """A streaming regressor: ``kind`` names a class of :data:`MODELS`, ``params`` its keyword arguments."""
-
-    kind: str = "solar"
-    params: dict[str, Any] = field(
-        default_factory=lambda: {
-            "num_inducing": 25,
-            "w_gen": 0.98,
-            "weighting": "local_precision",
-            "max_iters": 10,
-        }
-    )  # as configs/table1/pentagon.yaml
-    label: str | None = None
-    seeds: tuple[int, ...] | None = None  # None: the case's seeds
-
-    @property
-    def name(self) -> str:
-        """How tables name this model."""
-        return self.label or self.kind
-
-
-@dataclass(frozen=True)
-class LoopConfig:
-    """Keyword arguments of :func:`solar_gp.teleop.run_teleop`, or of the parallel runtime.
-
-    ``rate_hz`` None runs the sequential loop (an update every ``train_every`` steps); a rate runs
-    :func:`solar_gp.teleop.run_parallel_teleop` at that command rate, its trainer learning at least
-    ``train_every`` pairs per update (``use_snapshot`` must then be True).
-    """
-
-    num_init: int = 30
-    init_jitter_degrees: float = 5.0
-    train_every: int = 10
-    num_train_passes: int = 3
-    frozen_pass: bool = True
-    lowpass_coefficient: float | None = None
-    use_snapshot: bool = True
-    rate_hz: float | None = None
-
-
-@dataclass(frozen=True)
-class PaperFigures:
-    """What the paper reports for a case (Table I), printed beside ours."""
-
-    rmse: float | None = None
-    num_models: int | None = None
-    num_inducing: int | None = None
-
-
-@dataclass(frozen=True)
-class TeleopConfig:
-    """One sequential teleoperation case; the defaults are the built-in default job (a planar pentagon)."""
-
-    name: str = "pentagon"
-    robot: RobotConfig = RobotConfig()
-    q0: tuple[float, ...] = (0.3, 0.9, 0.9)
-    trajectory: TrajectoryConfig = TrajectoryConfig()
-    model: ModelConfig = ModelConfig()
-    loop: LoopConfig = LoopConfig()
-    seeds: tuple[int, ...] = (0, 1, 2)
-    baselines: tuple[ModelConfig, ...] = ()
-    paper: PaperFigures = PaperFigures()
 
 
 def build_robot(config: RobotConfig):
