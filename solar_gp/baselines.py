@@ -32,6 +32,8 @@ import numpy as np
 from solar_gp.gp import linalg
 from solar_gp.gp.osgpr import OSGPR, next_inducing_inputs
 from solar_gp.gp.training import train
+from solar_gp.local.mixture import combine, mixture_weights
+from solar_gp.local.partition import log_proximity
 from solar_gp.validation import as_count, as_matrix, matching_rows
 
 logger = logging.getLogger(__name__)
@@ -185,14 +187,15 @@ class StreamingSparseGP(_SingleModel):
     it if smaller); each update builds the next OSGPR from the current one's posterior and optimises it
     on the new batch only, so its cost does not grow with the data seen. The update's inducing inputs
     start from the previous ones, topped up to ``num_inducing`` with new inputs if the first batch was
-    smaller, with a fraction ``new_inducing_fraction`` of them (of the previous ones, as far as the
+    smaller, with a fraction ``inducing_refresh`` of them (of the previous ones, as far as the
     batch allows) replaced by random new inputs (SOLAR-GP §III-3: new data among the initial support
     points biases the model towards it).
 
     :param num_inducing: M, the number of inducing inputs.
     :param kernel: GPy kernel template; None for ``GPy.kern.RBF(d, ARD=True)``.
     :param max_iters: optimiser iterations per fit.
-    :param new_inducing_fraction: fraction of the inducing inputs replaced by new inputs at each update.
+    :param inducing_refresh: fraction of the inducing inputs replaced by new inputs at each update (as
+        :class:`solar_gp.SolarGP`'s setting of the same name).
     :param noise_variance: initial Gaussian noise variance.
     :param seed: seed of the random choice of inducing inputs.
     """
@@ -203,15 +206,15 @@ class StreamingSparseGP(_SingleModel):
         *,
         kernel: GPy.kern.Kern | None = None,
         max_iters: int = 200,
-        new_inducing_fraction: float = 0.0,
+        inducing_refresh: float = 0.0,
         noise_variance: float = 1e-2,
         seed: int | None = 0,
     ):
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance, seed=seed)
         self.num_inducing = as_count(num_inducing, "num_inducing")
-        if not 0.0 <= new_inducing_fraction <= 1.0:
-            raise ValueError(f"new_inducing_fraction must lie in [0, 1], got {new_inducing_fraction!r}")
-        self.new_inducing_fraction = float(new_inducing_fraction)
+        if not 0.0 <= inducing_refresh <= 1.0:
+            raise ValueError(f"inducing_refresh must lie in [0, 1], got {inducing_refresh!r}")
+        self.inducing_refresh = float(inducing_refresh)
 
     def _first_state(self, X, Y, kernel, rng):
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
@@ -220,7 +223,7 @@ class StreamingSparseGP(_SingleModel):
         return model
 
     def _next_state(self, X, Y, rng):
-        Z = next_inducing_inputs(self._state.Z.values, X, self.num_inducing, self.new_inducing_fraction, rng)
+        Z = next_inducing_inputs(self._state.Z.values, X, self.num_inducing, self.inducing_refresh, rng)
         model = self._state.update(X, Y, Z=Z)
         train(model, self.max_iters)
         return model
@@ -318,11 +321,11 @@ class ExactGP(_SingleModel):
 
 @dataclass(frozen=True, eq=False)
 class _LocalModel:
-    """One local exact GP: its data (at most the cap), its centre and the GPy model fitted to it."""
+    """One local exact GP: its data (at most the cap), its center and the GPy model fitted to it."""
 
     X: np.ndarray  # [n, d]
     Y: np.ndarray  # [n, R]
-    centre: np.ndarray  # [d], the mean of X
+    center: np.ndarray  # [d], the mean of X
     gp: GPy.models.GPRegression
 
 
@@ -336,9 +339,9 @@ class _LocalState:
     num_updates: int
 
     @property
-    def centres(self) -> np.ndarray:
+    def centers(self) -> np.ndarray:
         """[K, d] local model centres."""
-        return np.array([model.centre for model in self.models])
+        return np.array([model.center for model in self.models])
 
 
 class LocalGPR(_StreamingRegressor):
@@ -347,9 +350,11 @@ class LocalGPR(_StreamingRegressor):
     All local models share one stationary kernel, whose hyperparameters are learned by an exact GP on
     the first batch and, if ``refresh_every`` > 0, re-learned (warm-started) every ``refresh_every``
     updates; each fit uses at most ``max_points_per_model`` pairs drawn at random from the data held.
-    Pairs are assigned one at a time, in order, to the local model with the largest
+    Pairs are assigned one at a time, in order, to the local model with the largest proximity
 
         w_k = exp(-1/2 (x - c_k)' W (x - c_k)),   W = diag(1 / lengthscale^2)    (SOLAR-GP eq. 11)
+
+    (computed by :func:`solar_gp.local.partition.log_proximity`, as SolarGP computes it)
 
     or open a new model centred on x when max_k w_k < ``w_gen``; a centre is the mean of the inputs
     its model holds. A model holds at most ``max_points_per_model`` pairs: when a pair would exceed
@@ -358,8 +363,9 @@ class LocalGPR(_StreamingRegressor):
     smallest leave-one-out predictive variance (Rasmussen & Williams 2006, eq. 5.12).
 
     Prediction is the normalised w_k-weighted mixture of the local predictions: mean sum_k p_k mu_k and
-    variance sum_k p_k (var_k + (mu_k - mean)^2), with p_k = w_k / sum_j w_j over the ``num_nearest``
-    models of largest w_k (all by default), computed from log w_k, so far from every centre the nearest
+    variance sum_k p_k (var_k + (mu_k - mean)^2) (:func:`solar_gp.local.mixture.combine`), with
+    p_k = w_k / sum_j w_j over the ``num_nearest`` models of largest w_k (all by default), computed from
+    log w_k by :func:`solar_gp.local.mixture.mixture_weights`, so far from every centre the nearest
     model dominates instead of 0 / 0. A local GP reverts to its prior mean away from its data, and the
     mixture blends that in: with many small models, a small ``num_nearest`` predicts better.
 
@@ -414,10 +420,10 @@ class LocalGPR(_StreamingRegressor):
         return tuple(model.gp for model in self._state.models)
 
     @property
-    def centres(self) -> np.ndarray:
+    def centers(self) -> np.ndarray:
         """[K, d] local model centres."""
-        self._require_initialized("centres")
-        return self._state.centres
+        self._require_initialized("centers")
+        return self._state.centers
 
     @property
     def kernel(self) -> GPy.kern.Kern:
@@ -455,20 +461,20 @@ class LocalGPR(_StreamingRegressor):
 
     def _assign(self, state: _LocalState, X, Y) -> _LocalState:
         """The state after assigning the pairs (X, Y), one at a time and in order, to local models."""
-        inv_lengthscale = 1.0 / _lengthscale(state.kernel, X.shape[1])
+        W = _metric(state.kernel, X.shape[1])
         held = [(model.X, model.Y) for model in state.models]
-        centres = [model.centre for model in state.models]
+        centers = [model.center for model in state.models]
         touched = set()
         for x, y in zip(X, Y):
-            k = self._nearest(x, centres, inv_lengthscale)
+            k = self._nearest(x, centers, W)
             if k is None:
                 held.append((x[None, :], y[None, :]))
-                centres.append(x.copy())
+                centers.append(x.copy())
                 k = len(held) - 1
                 logger.info("LocalGPR opened local model %d at %s", k, x)
             else:
                 held[k] = self._capped(np.vstack([held[k][0], x]), np.vstack([held[k][1], y]), state)
-                centres[k] = held[k][0].mean(axis=0)
+                centers[k] = held[k][0].mean(axis=0)
             touched.add(k)
         models = tuple(
             self._local_model(Xk, Yk, state.kernel, state.noise_variance) if k in touched else state.models[k]
@@ -476,11 +482,11 @@ class LocalGPR(_StreamingRegressor):
         )
         return replace(state, models=models)
 
-    def _nearest(self, x: np.ndarray, centres: list[np.ndarray], inv_lengthscale: np.ndarray) -> int | None:
+    def _nearest(self, x: np.ndarray, centers: list[np.ndarray], W: np.ndarray) -> int | None:
         """Index of the local model with the largest w_k at x: [d], or None if max_k w_k < w_gen."""
-        if not centres:
+        if not centers:
             return None
-        log_w = _log_weights(x[None, :], np.array(centres), inv_lengthscale)[0]  # [K]
+        log_w = log_proximity(x[None, :], np.array(centers), W)[0]  # [K]
         k = int(np.argmax(log_w))
         return None if np.exp(log_w[k]) < self.w_gen else k
 
@@ -500,27 +506,22 @@ class LocalGPR(_StreamingRegressor):
 
     def _predict(self, X):
         state = self._state
-        inv_lengthscale = 1.0 / _lengthscale(state.kernel, X.shape[1])
-        log_w = _log_weights(X, state.centres, inv_lengthscale)  # [N, K]
-        if self.num_nearest is not None and self.num_nearest < log_w.shape[1]:
-            farther = np.argsort(-log_w, axis=1)[:, self.num_nearest :]
-            np.put_along_axis(log_w, farther, -np.inf, axis=1)
-        p = np.exp(log_w - log_w.max(axis=1, keepdims=True))
-        p /= p.sum(axis=1, keepdims=True)
+        log_w = log_proximity(X, state.centers, _metric(state.kernel, X.shape[1]))  # [N, K]
+        # Weights proportional to w_k: eq. (17)'s rule with one variance for every model, over the
+        # num_nearest models of largest w_k.
+        restricted = self.num_nearest is not None
+        p = mixture_weights(
+            log_w,
+            np.ones_like(log_w),
+            "top_k" if restricted else "paper",
+            top_k=self.num_nearest if restricted else None,
+        )
         predictions = [model.gp.predict(X) for model in state.models]
         means = np.stack([mean for mean, _ in predictions])  # [K, N, R]
         variances = np.stack([var for _, var in predictions])  # [K, N, 1]
-        mean = np.einsum("nk,knr->nr", p, means)
-        var = np.einsum("nk,knr->nr", p, variances + (means - mean) ** 2)
-        return mean, var
+        return combine(p, means, variances)
 
 
-def _lengthscale(kernel: GPy.kern.Kern, input_dim: int) -> np.ndarray:
-    """The kernel's lengthscales as a [d] array (one shared lengthscale is repeated)."""
-    return np.broadcast_to(np.asarray(kernel.lengthscale, dtype=float), (input_dim,))
-
-
-def _log_weights(X: np.ndarray, centres: np.ndarray, inv_lengthscale: np.ndarray) -> np.ndarray:
-    """log w_k of eq. (11) for X: [N, d] and centres: [K, d], as an [N, K] array."""
-    scaled = (X[:, None, :] - centres[None, :, :]) * inv_lengthscale  # [N, K, d]
-    return -0.5 * np.sum(scaled**2, axis=2)
+def _metric(kernel: GPy.kern.Kern, input_dim: int) -> np.ndarray:
+    """[d] the diagonal of the metric W of eq. (11), 1 / lengthscale^2 (one shared lengthscale repeated)."""
+    return np.broadcast_to(np.asarray(kernel.lengthscale, dtype=float) ** -2.0, (input_dim,))

@@ -133,7 +133,7 @@ def test_local_gpr_opens_models_as_the_domain_grows():
         counts.append(model.num_models)
     assert counts == sorted(counts)
     assert counts[0] == 1 and counts[-1] >= 4
-    assert model.centres.shape == (model.num_models, 1)
+    assert model.centers.shape == (model.num_models, 1)
 
 
 def test_local_gpr_with_w_gen_zero_has_one_model():
@@ -143,7 +143,7 @@ def test_local_gpr_with_w_gen_zero_has_one_model():
     for batch in rest:
         model.update(*batch)
     assert model.num_models == 1
-    np.testing.assert_allclose(model.centres[0], np.vstack([X for X, _ in [first, *rest]]).mean(axis=0))
+    np.testing.assert_allclose(model.centers[0], np.vstack([X for X, _ in [first, *rest]]).mean(axis=0))
 
 
 def test_local_gpr_caps_each_model_and_drops_the_most_redundant_pair():
@@ -176,7 +176,7 @@ def test_local_gpr_predicts_the_eq_11_weighted_mixture():
     model = trained("local_gpr", d=2, num_updates=4)
     X = held_out(2, n=15)
     lengthscale = model.kernel.lengthscale.values
-    w = np.exp(-0.5 * np.sum(((X[:, None, :] - model.centres[None]) / lengthscale) ** 2, axis=2))  # [N, K]
+    w = np.exp(-0.5 * np.sum(((X[:, None, :] - model.centers[None]) / lengthscale) ** 2, axis=2))  # [N, K]
     p = w / w.sum(axis=1, keepdims=True)
     local = [gp.predict(X) for gp in model.models]
     expected_mean = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(local))
@@ -190,7 +190,7 @@ def test_local_gpr_predicts_the_eq_11_weighted_mixture():
 def test_local_gpr_nearest_model_alone_predicts_as_that_model():
     model = trained("local_gpr", num_updates=4, num_nearest=1)
     X = held_out(1, n=20)
-    nearest = np.argmin(np.abs(X - model.centres.T), axis=1)
+    nearest = np.argmin(np.abs(X - model.centers.T), axis=1)
     mean, _ = model.predict(X)
     for i, k in enumerate(nearest):
         np.testing.assert_allclose(mean[i], model.models[k].predict(X[i : i + 1])[0][0])
@@ -230,7 +230,7 @@ def test_streaming_sparse_gp_optimises_each_link_as_osgpr_does():
 
 def test_streaming_sparse_gp_tops_up_and_refreshes_its_inducing_inputs():
     first, second, third = sine_stream(1, num_updates=2)
-    model = StreamingSparseGP(40, max_iters=0, new_inducing_fraction=0.25)
+    model = StreamingSparseGP(40, max_iters=0, inducing_refresh=0.25)
     model.initialize(*first)
     assert model.model.Z.shape == (30, 1)  # the whole first batch: it is smaller than 40
     model.update(*second)
@@ -341,7 +341,7 @@ def test_kernel_template_is_copied_and_checked(name):
     "make",
     [
         lambda: StreamingSparseGP(0),
-        lambda: StreamingSparseGP(10, new_inducing_fraction=1.5),
+        lambda: StreamingSparseGP(10, inducing_refresh=1.5),
         lambda: StreamingSparseGP(10, max_iters=-1),
         lambda: BatchSGPR(2.5),
         lambda: ExactGP(max_points=0),
