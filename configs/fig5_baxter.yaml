@@ -1,13 +1,14 @@
 # Fig. 5: Baxter's left arm (simulated), learned from scratch while it is teleoperated, with a trainer
 # process beside prediction (solar_gp.teleop.runtime). Only s0, s1, e1, w1 are learned; the other joints
 # stay at the neutral pose, where the run starts: 25 initial pairs jittered by +/- 3 degrees, commands at
-# 50 Hz, 25 inducing inputs, w_gen 0.975 as in the authors' launch file (EXPERIMENTS.md). The paper's
+# 50 Hz, 25 inducing inputs, w_gen 0.975 as in the authors' launch file (docs/experiments.md). The paper's
 # path is not given: ours is a circle of 0.15 m radius in the vertical plane facing out along the arm
 # (normal at 45 degrees in the torso frame), from the neutral hand position, 400 waypoints (8 s) per
-# pass. Nearest-model prediction as in Table I, 50 iterations per update. The authors' joint-space
-# low-pass filter (lowpass_coefficient: 0.2) is left out: on this 4-joint arm, which reaches a position
-# in a 1-D family of poses, the filtered command depends on the previous pose, so the pairs recorded stop
-# being one function of position and learning diverges (README, "Fig. 5").
+# pass. Nearest-model prediction, as measured (the Table I configs use local_precision), 50 iterations
+# per update. The authors' joint-space low-pass filter (lowpass_coefficient: 0.2) is left out: on this
+# 4-joint arm, which reaches a position in a 1-D family of poses, the filtered command depends on the
+# previous pose, so the pairs recorded stop being one function of position and learning diverges
+# (docs/experiments.md, "Fig. 5").
 name: baxter_circle
 robot: {kind: baxter, active_joints: [s0, s1, e1, w1]}
 q0: [0.0, -0.55, 0.75, 1.26]

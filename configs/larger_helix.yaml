@@ -1,6 +1,6 @@
 # A larger helix for the 3-D 3-link arm of Table I's helix: radius 0.2 m and height 0.4 m, twice Table I's.
 # Not in the paper: a larger path, where the first pass strays and opens many local models on few
-# pairs, the case that separates the mixture rules (README, "Measured choices"). Otherwise the Table I
+# pairs, the case that separates the mixture rules (docs/experiments.md, "Measured choices"). Otherwise the Table I
 # helix's settings.
 name: larger_helix
 robot: {kind: spatial, num_links: 3, reach: 1.0}

@@ -1,6 +1,6 @@
 # A larger star for the planar 6-link arm of Table I's star: circumradius 0.3 m instead of 0.2 m.
 # Not in the paper: a larger path, where the first pass strays and opens many local models on few
-# pairs, the case that separates the mixture rules (README, "Measured choices"). Otherwise the Table I
+# pairs, the case that separates the mixture rules (docs/experiments.md, "Measured choices"). Otherwise the Table I
 # star's settings.
 name: larger_star
 robot: {kind: planar, link_lengths: [0.2, 0.2, 0.15, 0.15, 0.15, 0.15]}

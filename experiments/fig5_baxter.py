@@ -21,6 +21,7 @@ from solar_gp.experiment.config import load_config
 from solar_gp.experiment.plots import plot_error_timeline
 from solar_gp.experiment.runner import ModelConfig, TeleopConfig
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
+from solar_gp.experiment.tables import mean_std
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = {
@@ -58,10 +59,7 @@ def main() -> None:
     print(f"{'model':20s} {'first pass':>14s} {'max error':>14s} {'frozen':>14s} {'models':>6s}  paper")
     for name in ("SOLAR-GP", "streaming SGP (40)"):
         row = table[(case.name, name)]
-        cells = [
-            f"{row[key][0] * 1e3:7.2f} ({row[key][1] * 1e3:4.2f})"
-            for key in ("first_pass_rmse", "max_error", "frozen_rmse")
-        ]
+        cells = [mean_std(row[key], scale=1e3) for key in ("first_pass_rmse", "max_error", "frozen_rmse")]
         print(
             f"{name:20s} "
             + " ".join(f"{c:>14s}" for c in cells)

@@ -15,18 +15,20 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-from solar_gp.experiment.config import load_config, parse_assignments
+from solar_gp.experiment.config import case_files, load_config, parse_assignments
 from solar_gp.experiment.plots import plot_teleop_paths
 from solar_gp.experiment.runner import ModelConfig, TeleopConfig, shrunk
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
+from solar_gp.experiment.tables import summary_cell
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
+CASES = case_files(ROOT / "configs" / "table1")  # {name: path} of every Table I case
+PASS_METRICS = ("first_pass_rmse", "last_train_pass_rmse", "frozen_rmse")
 REFIT = "SGPR refit"  # the label of the SGPR-refit baseline, whose update time the table compares
 
 
 def with_baselines(case: TeleopConfig) -> TeleopConfig:
-    """The case with the baselines of EXPERIMENTS.md, at the case's inducing count where they have one.
+    """The case with the baselines of docs/experiments.md, at the case's inducing count where they have one.
 
     The streaming sparse GP and the SGPR refit run over every seed (they are the comparisons of the
     targets); the exact GP and local GPR over the first seed only, to keep the reproduction short.
@@ -48,13 +50,6 @@ def with_baselines(case: TeleopConfig) -> TeleopConfig:
     )
 
 
-def cell(table, key, metric, scale=1000.0, digits=2):
-    if metric not in table.get(key, {}):
-        return "-"
-    mean, std = table[key][metric]
-    return f"{mean * scale:.{digits}f} ({std * scale:.{digits}f})"
-
-
 def print_update_costs(table, cases) -> None:
     """SolarGP's update time against the SGPR refit's, over the run and over the last training pass."""
     metrics = ("median_update_seconds", "last_train_pass_update_seconds")
@@ -62,7 +57,7 @@ def print_update_costs(table, cases) -> None:
     print(f"{'case':9s} {'SolarGP':>29s} {'SGPR refit':>29s} {'refit / SolarGP':>16s}")
     for case in cases:
         keys = [(case.name, case.model.name), (case.name, REFIT)]
-        cells = [" | ".join(cell(table, key, metric, 1.0, 3) for metric in metrics) for key in keys]
+        cells = [" | ".join(summary_cell(table, key, metric, digits=3) for metric in metrics) for key in keys]
         ratios = [
             f"{table[keys[1]][metric][0] / table[keys[0]][metric][0]:.1f}"
             if all(metric in table.get(key, {}) for key in keys)
@@ -76,7 +71,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
+    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     parser.add_argument("--no-baselines", action="store_true")
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes (joblib)")
     parser.add_argument("--scheduler", help="run on this Dask scheduler instead (tcp://host:8786)")
@@ -94,7 +89,7 @@ def main() -> None:
     parser.add_argument("-v", "--verbose", action="store_true")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING)
-    cases = [load_config(TeleopConfig, ROOT / "configs" / "table1" / f"{name}.yaml") for name in args.cases]
+    cases = [load_config(TeleopConfig, CASES[name]) for name in args.cases]
     cases = [shrunk(case) if args.shrink else case for case in cases]
     cases = [replace(case, seeds=tuple(args.seeds)) if args.seeds else case for case in cases]
     if args.set:
@@ -117,11 +112,11 @@ def main() -> None:
     )
     for case in cases:
         key = (case.name, case.model.name)
-        models = f"{case.paper.num_models}/{cell(table, key, 'num_models', scale=1.0, digits=1)}"
+        models = f"{case.paper.num_models}/{summary_cell(table, key, 'num_models', digits=1)}"
         print(
-            f"{case.name:9s} {case.paper.rmse * 1000:7.2f} {cell(table, key, 'first_pass_rmse'):>17s} "
-            f"{cell(table, key, 'last_train_pass_rmse'):>17s} {cell(table, key, 'frozen_rmse'):>17s} "
-            f"{models:>14s} {case.model.params.get('num_inducing', '-'):>8}"
+            f"{case.name:9s} {case.paper.rmse * 1000:7.2f} "
+            + " ".join(f"{summary_cell(table, key, metric, scale=1e3):>17s}" for metric in PASS_METRICS)
+            + f" {models:>14s} {case.model.params.get('num_inducing', '-'):>8}"
         )
     if not args.no_baselines:
         print("\nFrozen-pass RMSE [mm] and median update time [s], mean (std) over seeds")
@@ -131,8 +126,8 @@ def main() -> None:
             row = []
             for name in names:
                 key = (case.name, name)
-                seconds = cell(table, key, "median_update_seconds", scale=1.0)
-                row.append(f"{cell(table, key, 'frozen_rmse')} {seconds}")
+                seconds = summary_cell(table, key, "median_update_seconds")
+                row.append(f"{summary_cell(table, key, 'frozen_rmse', scale=1e3)} {seconds}")
             print(f"{case.name:9s} " + " ".join(f"{r:>30s}" for r in row))
         print_update_costs(table, cases)
     first = [

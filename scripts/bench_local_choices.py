@@ -15,12 +15,13 @@ from dataclasses import replace
 from itertools import product
 from pathlib import Path
 
-from solar_gp.experiment.config import load_config
+from solar_gp.experiment.config import case_files, load_config
 from solar_gp.experiment.runner import TeleopConfig
 from solar_gp.experiment.sweep import Run, execute_all, summarize
+from solar_gp.experiment.tables import mean_std
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
+CASES = case_files(ROOT / "configs" / "table1")  # {name: path} of every Table I case
 WEIGHTINGS = ("paper", "inverse_variance", "precision", "nearest", "local_precision")
 SEEDINGS = ("hyperparameters", "posterior")
 
@@ -30,7 +31,7 @@ def main():
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--w-gen", type=float, default=0.98)
-    parser.add_argument("--cases", nargs="*", default=list(CASES), choices=CASES)
+    parser.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
     parser.add_argument("--configs", nargs="+", default=[], type=Path, help="further case YAML files")
     parser.add_argument("--weightings", nargs="+", default=list(WEIGHTINGS))
     parser.add_argument("--seedings", nargs="+", default=list(SEEDINGS))
@@ -40,7 +41,7 @@ def main():
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "local_choices")
     args = parser.parse_args()
-    paths = [ROOT / "configs" / "table1" / f"{name}.yaml" for name in args.cases] + args.configs
+    paths = [CASES[name] for name in args.cases] + args.configs
     cases = [load_config(TeleopConfig, path) for path in paths]
     combos = list(product(args.weightings, args.seedings))
     runs = []
@@ -67,9 +68,8 @@ def main():
         cells = []
         for weighting, seeding in combos:
             entry = table[(case.name, f"{weighting}+{seeding}@{args.w_gen:g}")]
-            frozen, spread = entry["frozen_rmse"]
             cells.append(
-                f"{frozen * 1e3:6.2f} ({spread * 1e3:5.2f}) / {entry['first_pass_rmse'][0] * 1e3:6.1f} / "
+                f"{mean_std(entry['frozen_rmse'], scale=1e3)} / {entry['first_pass_rmse'][0] * 1e3:6.1f} / "
                 f"{entry['num_models'][0]:4.1f}"
             )
         print(f"{case.name:9s} " + " ".join(f"{c:>34s}" for c in cells))

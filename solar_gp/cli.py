@@ -16,6 +16,7 @@ from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.runner import run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
+from .experiment.tables import mean_std
 from .local.mixture import WEIGHTING_RULES
 
 DEFAULT_COMMAND = "run"
@@ -92,11 +93,10 @@ def _sweep(args: argparse.Namespace) -> int:
         f"{'update [s]':>10s}"
     )
     for (case, model), row in table.items():
-        first, frozen = row["first_pass_rmse"], row["frozen_rmse"]
+        first, frozen = (mean_std(row[metric], scale=1e3) for metric in ("first_pass_rmse", "frozen_rmse"))
         print(
-            f"{case:10s} {model:40s} {row['seeds'][0]:5d} {first[0] * 1e3:7.2f} ({first[1] * 1e3:4.2f}) "
-            f"{frozen[0] * 1e3:7.2f} ({frozen[1] * 1e3:4.2f}) {row['num_models'][0]:6.1f} "
-            f"{row['median_update_seconds'][0]:10.3f}"
+            f"{case:10s} {model:40s} {row['seeds'][0]:5d} {first:>14s} {frozen:>14s} "
+            f"{row['num_models'][0]:6.1f} {row['median_update_seconds'][0]:10.3f}"
         )
     return 0
 

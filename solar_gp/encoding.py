@@ -1,7 +1,7 @@
 """Sin/cos encoding of joint angles: the output space the GPs regress.
 
 Angles wrap at +/- pi, so the learner predicts ``[sin q, cos q]`` (two outputs per joint) and recovers
-angles with ``atan2``, as the authors' code does (EXPERIMENTS.md, "The learning problem").
+angles with ``atan2``, as the authors' code does (docs/experiments.md, "The learning problem").
 """
 
 from __future__ import annotations

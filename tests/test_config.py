@@ -5,8 +5,14 @@ from dataclasses import dataclass
 
 import pytest
 
-from solar_gp.experiment.config import from_mapping, load_config, parse_assignments, parse_grid, to_mapping
-from solar_gp.experiment.config import TeleopConfig
+from solar_gp.experiment.config import (
+    TeleopConfig,
+    from_mapping,
+    load_config,
+    parse_assignments,
+    parse_grid,
+    to_mapping,
+)
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from solar_gp.experiment.config import load_config
+from solar_gp.experiment.config import case_files, load_config
 from solar_gp.experiment.runner import ModelConfig, TeleopConfig, run_case
 from solar_gp.experiment.sine import GrowingSineConfig, run_growing_sine
 
 pytestmark = pytest.mark.slow
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "table1"
-CASES = ("pentagon", "spiral", "star", "helix", "circle", "triangle")
+CASES = tuple(case_files(CONFIG_DIR))
 
 
 @functools.cache

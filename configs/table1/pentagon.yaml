@@ -1,5 +1,5 @@
 # Table I, pentagon: planar 3-link arm (reach 1.0 m), pentagon of circumradius 0.2 m.
-# The paper gives no link lengths or path sizes; these are ours (see README).
+# The paper gives no link lengths or path sizes; these are ours (docs/experiments.md).
 name: pentagon
 robot: {kind: planar, link_lengths: [0.4, 0.35, 0.25]}
 q0: [0.3, 0.9, 0.9]
@@ -13,7 +13,7 @@ trajectory:
 # query as any other (w_k within 5 %) and mixing by w_k / V_k blends in models trained elsewhere;
 # local_precision measures proximity in units of the generation distance and predicts as well as the
 # nearest model alone, without its failures on a larger path. 10 optimiser iterations per
-# (warm-started) update gave a frozen pass as good as 50-200 at a quarter of 50's cost (README,
+# (warm-started) update gave a frozen pass as good as 50-200 at a quarter of 50's cost (docs/experiments.md,
 # "Measured choices").
 model: {kind: solar, params: {num_inducing: 25, w_gen: 0.98, weighting: local_precision, max_iters: 10}}
 loop: {num_init: 30, init_jitter_degrees: 5.0, train_every: 10, num_train_passes: 3}

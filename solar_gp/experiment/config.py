@@ -2,9 +2,9 @@
 
 The classes :class:`TeleopConfig` (with :class:`RobotConfig`, :class:`TrajectoryConfig`,
 :class:`ModelConfig`, :class:`LoopConfig` and :class:`PaperFigures`) are the schema of the case files
-in ``configs/``. A config class is a frozen dataclass whose fields have defaults; :func:`from_mapping` builds one from a
-mapping (nested dataclasses from nested mappings), rejecting unknown keys and values of the wrong type
-with a ``ValueError`` that names the key.
+in ``configs/``. A config class is a frozen dataclass whose fields have defaults; :func:`from_mapping`
+builds one from a mapping (nested dataclasses from nested mappings), rejecting unknown keys and values
+of the wrong type with a ``ValueError`` that names the key.
 """
 
 from __future__ import annotations
@@ -138,6 +138,17 @@ def from_mapping(cls: type[C], mapping: dict[str, Any] | None, *, where: str = "
 def to_mapping(config) -> dict[str, Any]:
     """The plain-data form of a config dataclass (for writing beside results)."""
     return dataclasses.asdict(config)
+
+
+def case_files(directory: str | Path) -> dict[str, Path]:
+    """The case files ``<name>.yaml`` of ``directory`` (e.g. ``configs/table1``), by name, sorted.
+
+    :raises ValueError: if ``directory`` holds no ``.yaml`` file.
+    """
+    paths = sorted(Path(directory).glob("*.yaml"))
+    if not paths:
+        raise ValueError(f"no case file (*.yaml) in {str(directory)!r}")
+    return {path.stem: path for path in paths}
 
 
 def load_config(cls: type[C], path: str | Path) -> C:

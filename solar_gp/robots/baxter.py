@@ -1,6 +1,6 @@
 """Baxter's left arm (Rethink Robotics), the 7-DOF robot of the paper's Sec. IV-C and Fig. 5.
 
-Standard DH table and base transform from EXPERIMENTS.md (link values from Rethink's published URDF),
+Standard DH table and base transform of docs/experiments.md (link values from Rethink's published URDF),
 expressed in the torso frame. Joints are named as Baxter names them: ``s0 s1 e0 e1 w0 w1 w2``.
 """
 
@@ -92,7 +92,7 @@ def baxter_left_arm(
     """Baxter's left arm with only ``active_joints`` free, positions in the torso frame [m].
 
     The default learns ``[s0, s1, e1, w1]`` and holds the others at the neutral pose, as the authors do
-    (EXPERIMENTS.md, Fig. 5). The result has the :class:`~solar_gp.robots.kinematics.Arm` interface over
+    (docs/experiments.md, "Fig. 5"). The result has the :class:`~solar_gp.robots.kinematics.Arm` interface over
     the active joints; its ``active_pose`` is the neutral pose at those joints.
 
     :param active_joints: names from :data:`BAXTER_JOINT_NAMES`; the columns of ``q`` follow this order.

@@ -1,6 +1,6 @@
 """Forward kinematics of serial arms: the simulated robots that generate experience.
 
-The learner never sees these models (EXPERIMENTS.md, "The learning problem"): an arm only turns joint
+The learner never sees these models (docs/experiments.md, "The learning problem"): an arm only turns joint
 angles ``q`` (``N x num_joints``) into end-effector positions ``x`` (``N x workspace_dim``), clips
 commands to its joint limits and jitters its joints around a start pose to seed the first model
 (paper, Sec. III, "1) Model Initialization").
@@ -112,8 +112,8 @@ class Arm(abc.ABC):
     ) -> NDArray[np.float64]:
         """Configurations drawn uniformly within ``+/- degrees`` of ``q0``, clipped to the joint limits.
 
-        This is the paper's model initialisation (Sec. III, "1) Model Initialization"); EXPERIMENTS.md
-        uses 25 points at +/- 3 degrees for Baxter.
+        This is the paper's model initialisation (Sec. III, "1) Model Initialization"); the authors
+        use 25 points at +/- 3 degrees for Baxter (docs/experiments.md, "Fig. 5").
 
         :param q0: start pose [rad], length ``num_joints``.
         :param n: number of configurations.
@@ -263,7 +263,7 @@ class PlanarArm(Arm):
 class LockedJointArm(Arm):
     """An arm with only some joints free; the others stay locked at the values of a full pose.
 
-    Used for Baxter, whose authors learn 4 of the 7 joints (EXPERIMENTS.md, Fig. 5).
+    Used for Baxter, whose authors learn 4 of the 7 joints (docs/experiments.md, "Fig. 5").
 
     :param arm: the full arm.
     :param active_joints: names of the free joints; the columns of ``q`` follow this order.
