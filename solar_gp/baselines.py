@@ -34,7 +34,7 @@ from solar_gp.gp.osgpr import OSGPR, next_inducing_inputs
 from solar_gp.gp.training import train
 from solar_gp.local.mixture import combine, mixture_weights
 from solar_gp.local.partition import log_proximity
-from solar_gp.validation import as_count, as_matrix, matching_rows
+from solar_gp.validation import as_count, as_matrix, as_real, matching_rows
 
 logger = logging.getLogger(__name__)
 
@@ -84,7 +84,7 @@ class _StreamingRegressor:
     ):
         if kernel is not None and not isinstance(kernel, GPy.kern.Kern):
             raise TypeError(f"kernel must be a GPy kernel or None, got {type(kernel).__name__}")
-        if not noise_variance > 0.0:
+        if not as_real(noise_variance, "noise_variance") > 0.0:
             raise ValueError(f"noise_variance must be positive, got {noise_variance!r}")
         self.max_iters = as_count(max_iters, "max_iters", minimum=0)
         self.noise_variance = float(noise_variance)
@@ -212,7 +212,7 @@ class StreamingSparseGP(_SingleModel):
     ):
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance, seed=seed)
         self.num_inducing = as_count(num_inducing, "num_inducing")
-        if not 0.0 <= inducing_refresh <= 1.0:
+        if not 0.0 <= as_real(inducing_refresh, "inducing_refresh") <= 1.0:
             raise ValueError(f"inducing_refresh must lie in [0, 1], got {inducing_refresh!r}")
         self.inducing_refresh = float(inducing_refresh)
 
@@ -396,7 +396,7 @@ class LocalGPR(_StreamingRegressor):
         if kernel is not None and not hasattr(kernel, "lengthscale"):
             raise ValueError("kernel must be stationary with a lengthscale (W of eq. 11 is built from it)")
         super().__init__(kernel=kernel, max_iters=max_iters, noise_variance=noise_variance, seed=seed)
-        if not 0.0 <= w_gen <= 1.0:
+        if not 0.0 <= as_real(w_gen, "w_gen") <= 1.0:
             raise ValueError(f"w_gen must lie in [0, 1], got {w_gen!r}")
         self.w_gen = float(w_gen)
         self.max_points_per_model = as_count(max_points_per_model, "max_points_per_model")

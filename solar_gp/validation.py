@@ -37,6 +37,13 @@ def as_count(value, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+def as_real(value, name: str) -> float:
+    """``value`` as a float, or a ``ValueError`` unless it is a real number (not a bool, not a string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number (float), got {value!r}")
+    return float(value)
+
+
 def matching_rows(X: np.ndarray, Y: np.ndarray, x_name: str = "X", y_name: str = "Y") -> None:
     """Raise a ``ValueError`` unless X and Y have the same number of rows."""
     if X.shape[0] != Y.shape[0]:

@@ -1,4 +1,4 @@
-"""Speed benchmarks whose figures docs/benchmarks.md reports: prediction latency and training cost against data.
+"""Speed benchmarks whose figures docs/benchmarks.md reports: prediction latency, training cost vs data.
 
 Both time in one process, side by side, so that ratios hold on a shared, noisy machine; they return
 their measurements and leave printing to the caller (``solar-gp bench``).

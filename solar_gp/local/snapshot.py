@@ -311,6 +311,14 @@ class PredictorSnapshot:
         derived["_scratch"] = threading.local()
         return derived
 
+    def __repr__(self):
+        top_k = "" if self._top_k is None else f", top_k={self._top_k}"
+        return (
+            f"{type(self).__name__}(K={self.num_models} models, M={self._num_inducing.tolist()}, "
+            f"d={self.input_dim}, R={self.output_dim}, weighting={self._weighting!r}{top_k}, "
+            f"numpy_only={self.numpy_only})"
+        )
+
 
 class _SingleQueryBuffers:
     """Scratch arrays for a single-query prediction, and the views of them that the algebra uses."""

@@ -19,7 +19,7 @@ from ..gp import OSGPR
 from ..gp.linalg import single_threaded
 from ..gp.osgpr import next_inducing_inputs
 from ..gp.training import train
-from ..validation import as_count, as_matrix, matching_rows
+from ..validation import as_count, as_matrix, as_real, matching_rows
 from .mixture import WEIGHTING_RULES, check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
 from .snapshot import PredictorSnapshot
@@ -109,6 +109,14 @@ class SolarGP:
         noise_variance: float = 1e-2,
         seed: int | None = None,
     ):
+        w_gen, inducing_refresh, noise_variance = (
+            as_real(value, name)
+            for value, name in (
+                (w_gen, "w_gen"),
+                (inducing_refresh, "inducing_refresh"),
+                (noise_variance, "noise_variance"),
+            )
+        )
         as_count(num_inducing, "num_inducing")
         as_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
         if not 0.0 <= w_gen <= 1.0:
@@ -353,6 +361,18 @@ class SolarGP:
     def output_dim(self) -> int:
         """R."""
         return self._require_state().base.output_dim
+
+    def __repr__(self) -> str:
+        settings = (
+            f"num_inducing={self.num_inducing}, w_gen={self.w_gen}, weighting={self.weighting!r}, "
+            f"new_model_seeding={self.new_model_seeding!r}, max_iters={self.max_iters}"
+        )
+        if self._state is None:
+            return f"{type(self).__name__}({settings}; not initialised)"
+        return (
+            f"{type(self).__name__}({settings}; {self.num_models} local model(s) of "
+            f"{self.pair_counts.tolist()} pairs, d={self.input_dim}, R={self.output_dim})"
+        )
 
 
 def _subset(X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:

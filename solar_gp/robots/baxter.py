@@ -92,8 +92,8 @@ def baxter_left_arm(
     """Baxter's left arm with only ``active_joints`` free, positions in the torso frame [m].
 
     The default learns ``[s0, s1, e1, w1]`` and holds the others at the neutral pose, as the authors do
-    (docs/experiments.md, "Fig. 5"). The result has the :class:`~solar_gp.robots.kinematics.Arm` interface over
-    the active joints; its ``active_pose`` is the neutral pose at those joints.
+    (docs/experiments.md, "Fig. 5"). The result has the :class:`~solar_gp.robots.kinematics.Arm`
+    interface over the active joints; its ``active_pose`` is the neutral pose at those joints.
 
     :param active_joints: names from :data:`BAXTER_JOINT_NAMES`; the columns of ``q`` follow this order.
     :param fixed: values of the locked joints [rad]: a mapping from joint name to angle (unnamed joints

@@ -113,6 +113,15 @@ class TeleopResult:
             "last_train_pass_update_seconds": _median(self.update_seconds[last_pass]),
         }
 
+    def __repr__(self) -> str:
+        passes = ", ".join(f"{rmse * 1e3:.2f}" for rmse in self.pass_rmse)
+        frozen = " (last frozen)" if self.frozen_pass else ""
+        return (
+            f"{type(self).__name__}({self.errors.size} steps, {self.num_passes} passes, RMSE per pass "
+            f"[mm] [{passes}]{frozen}, {self.num_models[-1] if self.num_models.size else 0} model(s), "
+            f"{self.update_steps.size} updates, {self.failed_update_steps.size} failed)"
+        )
+
 
 def _median(values: np.ndarray) -> float:
     """The median of ``values``, NaN when there are none."""
