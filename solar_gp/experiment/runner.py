@@ -8,16 +8,23 @@ sequential loop or the parallel runtime.
 from __future__ import annotations
 
 import inspect
+import logging
 from dataclasses import replace
 
 import numpy as np
 
-from .. import baselines
-from ..local import SolarGP
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
 from ..teleop import TeleopResult, run_parallel_teleop, run_teleop
-from .config import LoopConfig, ModelConfig, PaperFigures, RobotConfig, TeleopConfig, TrajectoryConfig
+from .config import (
+    MODELS,
+    LoopConfig,
+    ModelConfig,
+    PaperFigures,
+    RobotConfig,
+    TeleopConfig,
+    TrajectoryConfig,
+)
 
 __all__ = [
     "MODELS",
@@ -34,14 +41,10 @@ __all__ = [
     "shrunk",
 ]
 
-MODELS = {
-    "solar": SolarGP,
-    "streaming_sgp": baselines.StreamingSparseGP,
-    "batch_sgpr": baselines.BatchSGPR,
-    "exact_gp": baselines.ExactGP,
-    "local_gpr": baselines.LocalGPR,
-}
-"""Model kinds a config may name, and the class each builds."""
+logger = logging.getLogger(__name__)
+
+W_GEN_WARNING = 0.999
+"""A w_gen at or above this opens a local model for nearly every pair: :func:`build_model` warns."""
 
 
 def build_robot(config: RobotConfig):
@@ -62,10 +65,20 @@ def build_waypoints(config: TrajectoryConfig, start: np.ndarray) -> np.ndarray:
 
 
 def build_model(config: ModelConfig, seed: int):
-    """A fresh, uninitialised model of ``config``, seeded where the class takes a seed."""
-    if config.kind not in MODELS:
-        raise ValueError(f"unknown model kind {config.kind!r}; valid kinds are {sorted(MODELS)}")
+    """A fresh, uninitialised model of ``config``, seeded where the class takes a seed.
+
+    Logs a warning for a ``w_gen`` at or above :data:`W_GEN_WARNING`: nearly every pair would open a
+    local model of its own.
+    """
     params = dict(config.params)
+    w_gen = params.get("w_gen")
+    if isinstance(w_gen, (int, float)) and w_gen >= W_GEN_WARNING:
+        logger.warning(
+            "model %r: w_gen %g opens a new local model for nearly every pair (a pair joins a model only "
+            "when its proximity w_k >= w_gen); values of 0.5-0.98 are usual",
+            config.name,
+            w_gen,
+        )
     if "seed" in inspect.signature(MODELS[config.kind]).parameters:
         params.setdefault("seed", seed)
     try:
@@ -82,6 +95,7 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     if q0.shape != (robot.num_joints,):
         raise ValueError(f"q0 must have {robot.num_joints} entries for this robot, got {q0.size}")
     waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
+    _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
     loop = config.loop
     model = build_model(model or config.model, seed)
@@ -104,6 +118,22 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
         model, robot, waypoints, rate_hz=loop.rate_hz, min_batch=loop.train_every, **options
     )
     return result
+
+
+def _warn_out_of_reach(name: str, robot, waypoints: np.ndarray) -> None:
+    """Log a warning if some waypoints [P, d] lie beyond the arm's reach: no model can track them."""
+    beyond = robot.beyond_reach(waypoints)
+    if np.any(beyond):
+        distance = np.linalg.norm(waypoints - robot.base_origin, axis=1).max()
+        logger.warning(
+            "case %r: %d of %d waypoints lie beyond the arm's reach of %.3f m (the farthest %.3f m from "
+            "its base): no model can track them",
+            name,
+            int(beyond.sum()),
+            waypoints.shape[0],
+            robot.reach,
+            distance,
+        )
 
 
 def shrunk(config: TeleopConfig, *, num_points: int = 30, max_iters: int = 30, num_train_passes: int = 2):

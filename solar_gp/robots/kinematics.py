@@ -88,6 +88,22 @@ class Arm(abc.ABC):
     def reach(self) -> float:
         """Upper bound on the distance from the base origin to the end effector [m]."""
 
+    @property
+    def base_origin(self) -> NDArray[np.float64]:
+        """Position of the base origin, the centre of the reachable ball, ``[workspace_dim]`` [m]."""
+        return np.zeros(self.workspace_dim)
+
+    def beyond_reach(self, positions: ArrayLike) -> NDArray[np.bool_]:
+        """Which positions lie farther than :attr:`reach` from the base origin: no pose reaches them.
+
+        :param positions: end-effector positions, ``N x workspace_dim``.
+        :returns: ``[N]`` booleans.
+        """
+        positions = _finite_array(positions, "positions")
+        if positions.ndim != 2 or positions.shape[1] != self.workspace_dim:
+            raise ValueError(f"positions must be N x {self.workspace_dim}, got shape {positions.shape}")
+        return np.linalg.norm(positions - self.base_origin, axis=1) > self.reach
+
     @abc.abstractmethod
     def _positions(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-effector positions ``N x workspace_dim`` of validated configurations ``N x num_joints``."""
@@ -187,6 +203,11 @@ class SerialArm(Arm):
     def reach(self) -> float:
         """Upper bound on the distance from the base origin to the end effector: sum of ``hypot(a, d)``."""
         return float(sum(np.hypot(row.a, row.d) for row in self.dh_rows))
+
+    @property
+    def base_origin(self) -> NDArray[np.float64]:
+        """Position of the first joint's frame, the translation of :attr:`base` [m]."""
+        return self.base[:3, 3].copy()
 
     def _positions(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         transform = np.broadcast_to(self.base, (q.shape[0], 4, 4))
@@ -297,6 +318,10 @@ class LockedJointArm(Arm):
     @property
     def reach(self) -> float:
         return self.arm.reach
+
+    @property
+    def base_origin(self) -> NDArray[np.float64]:
+        return self.arm.base_origin
 
     @property
     def active_pose(self) -> NDArray[np.float64]:
