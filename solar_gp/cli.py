@@ -1,4 +1,8 @@
-"""The ``solar-gp`` command line: ``solar-gp`` alone runs the default job on its built-in configuration."""
+"""The solar-gp command line: teleoperation runs, sweeps, figures and benchmarks of SOLAR-GP.
+
+With no command, solar-gp runs the default job, "solar-gp run" on the built-in case. Every option is
+described in docs/cli.md; "solar-gp COMMAND --help" gives each command's options and defaults.
+"""
 
 from __future__ import annotations
 
@@ -13,31 +17,46 @@ import numpy as np
 from .experiment import benchmarks
 from .experiment.config import TeleopConfig, load_config, parse_grid
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
+from .experiment.progress import LoopProgress, progress_bar
 from .experiment.runner import run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .experiment.tables import mean_std
-from .local.mixture import WEIGHTING_RULES
+from .local.solar import SOLAR_WEIGHTING_RULES
 
 DEFAULT_COMMAND = "run"
 
 
 def _run(args: argparse.Namespace) -> int:
-    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened."""
+    """Run one teleoperation case and print the tracking RMSE of every pass.
+
+    The case is the built-in default (a planar 3-link arm tracking a pentagon: three training passes,
+    then a frozen pass) or a case YAML (configs/table1/*.yaml, configs/fig5_baxter.yaml, ...). Each
+    seed prints its RMSE per pass, the number of local models and the median update and prediction
+    times; progress goes to stderr.
+    """
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     seeds = args.seeds or config.seeds[:1]
     print(
         f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
-        f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}"
+        f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}",
+        flush=True,
     )
+    loop = config.loop
+    num_steps = (loop.num_train_passes + int(loop.frozen_pass)) * config.trajectory.num_points
     for seed in seeds:
-        result = run_case(config, seed)
+        bar = progress_bar(
+            total=num_steps if loop.rate_hz is None else None, desc=f"seed {seed}", unit="step"
+        )
+        with LoopProgress(bar):
+            result = run_case(config, seed)
         summary = result.summary()
         passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
         print(
             f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
             f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
-            f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
+            f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us",
+            flush=True,
         )
     if config.paper.rmse is not None:
         print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
@@ -45,7 +64,14 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    """Stream a growing sine into SolarGP and print what it learned beside single sparse GPs."""
+    """Stream a growing sine into SolarGP and print what it learned beside single sparse GPs.
+
+    sin(x) + noise arrives in batches over an input range that grows batch by batch (the paper's
+    Fig. 3). Prints each local model (centre, pairs, lengthscale, noise), the base model's metric W,
+    and the RMSE against sin(x) over the whole range of SOLAR-GP, Titsias' SGPR fitted on all the data
+    and one streaming sparse GP, the single models holding as many inducing inputs as SOLAR-GP's local
+    models together.
+    """
     config = GrowingSineConfig(
         num_batches=args.batches,
         num_inducing=args.inducing,
@@ -79,7 +105,13 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    """Run cases over a grid of model settings and seeds (resumable), and print the summary table."""
+    """Run cases over a grid of model settings and seeds, and print the mean (std) over seeds.
+
+    Every combination of the --grid values (keyword arguments of the case's model, read as YAML) runs
+    with every seed; each run is stored as JSON under --out/<case>/<label>_seed<k>.json. A run stored
+    with the same configs is not run again, so an interrupted sweep resumes; --force reruns all.
+    --jobs runs local processes (joblib), --scheduler a Dask cluster's workers.
+    """
     cases = [load_config(TeleopConfig, path) for path in args.config] if args.config else [TeleopConfig()]
     runs = grid_runs(cases, parse_grid(args.grid), args.seeds)
     table = summarize(
@@ -102,7 +134,12 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store."""
+    """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store.
+
+    One panel per case, for one model and one seed: --figure paths draws the commanded and traced
+    paths of the frozen pass with each local model's inducing inputs, --figure timeline the tracking
+    error against time with a tick at every update and new model.
+    """
     records = load_records(args.store)
     seed = min(record["seed"] for record in records) if args.seed is None else args.seed
 
@@ -139,7 +176,12 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _bench_predict(args: argparse.Namespace) -> int:
-    """Print prediction latencies: the snapshot against GPy's predict, one query and a batch."""
+    """Print prediction latencies: the snapshot against GPy's predict, one query and a batch.
+
+    K random sparse GPs (GPy's SparseGPRegression) are timed in one process, side by side: the
+    numpy-only PredictorSnapshot over all K at once, one GPy predict, GPy's predict looped over the K
+    models, and the reference mixture; then the snapshot's largest difference from the reference.
+    """
     result = benchmarks.predict_latency(
         num_models=args.models,
         num_inducing=args.inducing,
@@ -148,6 +190,7 @@ def _bench_predict(args: argparse.Namespace) -> int:
         batch=args.batch,
         repeats=args.repeats,
         weighting=args.weighting,
+        w_gen=args.w_gen,
         seed=args.seed,
     )
 
@@ -171,7 +214,12 @@ def _bench_predict(args: argparse.Namespace) -> int:
 
 
 def _bench_update(args: argparse.Namespace) -> int:
-    """Print a SolarGP update's time against the SGPR refit's after more and more pairs."""
+    """Print a SolarGP update's time against the SGPR refit's after more and more pairs.
+
+    A smooth 2-D to 4-D map is streamed into SolarGP; at each --pairs count the median time of a
+    SolarGP update of --batch pairs is printed beside refitting Titsias' SGPR from scratch on all the
+    pairs seen (BatchSGPR), and the growth of both from the first count to the last.
+    """
     rows = benchmarks.update_cost(
         args.pairs,
         batch=args.batch,
@@ -213,26 +261,61 @@ def _defaults_of(function) -> dict:
     }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``solar-gp``."""
-    parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__)
-    parser.add_argument("-v", "--verbose", action="store_true", help="log progress (INFO)")
-    commands = parser.add_subparsers(dest="command")
-    run = commands.add_parser("run", help="one teleoperation case (default: the built-in planar pentagon)")
-    run.add_argument("--config", help="a case YAML, e.g. configs/table1/star.yaml")
-    run.add_argument("--seeds", nargs="+", type=int, help="seeds (default: the config's first)")
-    run.set_defaults(run=_run)
-    demo = commands.add_parser("demo", help="growing-sine demo: what SolarGP learns from a stream")
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help with every option's default (unless the help says it, or there is none), text as written."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if any(action.default is unshown for unshown in (None, False, argparse.SUPPRESS)) or "default" in (
+            action.help or ""
+        ):
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
+def _add_command(commands, name: str, function, summary: str) -> argparse.ArgumentParser:
+    """A subcommand ``name`` running ``function``; its description is the function's docstring."""
+    parser = commands.add_parser(
+        name, help=summary, description=inspect.getdoc(function), formatter_class=_HelpFormatter
+    )
+    parser.set_defaults(run=function)
+    return parser
+
+
+def _add_run(commands) -> None:
+    run = _add_command(
+        commands, "run", _run, "one teleoperation case (default: the built-in planar pentagon)"
+    )
+    run.add_argument(
+        "--config", help="a case YAML, e.g. configs/table1/star.yaml (default: the built-in case)"
+    )
+    run.add_argument("--seeds", nargs="+", type=int, help="seeds to run (default: the config's first)")
+
+
+def _add_demo(commands) -> None:
+    demo = _add_command(commands, "demo", _demo, "growing-sine demo: what SolarGP learns from a stream")
     defaults = GrowingSineConfig()
-    demo.add_argument("--batches", type=int, default=defaults.num_batches)
-    demo.add_argument("--inducing", type=int, default=defaults.num_inducing)
-    demo.add_argument("--base-inducing", type=int, default=defaults.base_inducing)
-    demo.add_argument("--w-gen", type=float, default=defaults.w_gen)
-    demo.add_argument("--weighting", default=defaults.weighting)
-    demo.add_argument("--seed", type=int, default=defaults.seed)
-    demo.set_defaults(run=_demo)
-    sweep = commands.add_parser(
-        "sweep", help="cases over a grid of model settings and seeds, locally or on a Dask cluster"
+    demo.add_argument("--batches", type=int, default=defaults.num_batches, help="batches streamed")
+    demo.add_argument(
+        "--inducing", type=int, default=defaults.num_inducing, help="inducing inputs per local model M"
+    )
+    demo.add_argument(
+        "--base-inducing", type=int, default=defaults.base_inducing, help="inducing inputs of the base model"
+    )
+    demo.add_argument(
+        "--w-gen", type=float, default=defaults.w_gen, help="new-model threshold on the proximity w_k"
+    )
+    demo.add_argument(
+        "--weighting", choices=SOLAR_WEIGHTING_RULES, default=defaults.weighting, help="mixture rule"
+    )
+    demo.add_argument("--seed", type=int, default=defaults.seed, help="seed of the stream and the models")
+
+
+def _add_sweep(commands) -> None:
+    sweep = _add_command(
+        commands,
+        "sweep",
+        _sweep,
+        "cases over a grid of model settings and seeds, locally or on a Dask cluster",
     )
     sweep.add_argument("--config", nargs="+", help="case YAML files (default: the built-in case)")
     sweep.add_argument(
@@ -240,30 +323,40 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         default=[],
         metavar="KEY=V1,V2",
-        help="model settings to sweep, e.g. --grid w_gen=0.8,0.98 weighting=nearest,precision",
+        help="model settings to sweep, e.g. --grid w_gen=0.8,0.98 weighting=nearest,precision "
+        "(default: none, each case's own model)",
     )
     sweep.add_argument("--seeds", nargs="+", type=int, help="seeds (default: each config's)")
     sweep.add_argument("--jobs", type=int, default=1, help="local processes (joblib)")
-    sweep.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786) to run on")
+    sweep.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786) to run on instead")
     sweep.add_argument("--out", type=Path, default=Path("results") / "sweep", help="the result store")
     sweep.add_argument("--force", action="store_true", help="rerun runs already stored")
-    sweep.set_defaults(run=_sweep)
-    plot = commands.add_parser("plot", help="Fig. 4 paths or Fig. 5 error timelines from a result store")
+
+
+def _add_plot(commands) -> None:
+    plot = _add_command(commands, "plot", _plot, "Fig. 4 paths or Fig. 5 error timelines from a result store")
     plot.add_argument("store", type=Path, help="a result store, e.g. results/table1")
-    plot.add_argument("--figure", choices=("paths", "timeline"), default="paths")
+    plot.add_argument("--figure", choices=("paths", "timeline"), default="paths", help="what to draw")
     plot.add_argument("--model", help="the label of the model to draw (default: each case's own model)")
     plot.add_argument("--seed", type=int, help="the seed of the records to draw (default: the smallest)")
     plot.add_argument("--cases", nargs="+", help="the cases to draw (default: all in the store)")
     plot.add_argument("--rate-hz", type=float, help="timeline: steps per second (default: the configs')")
     plot.add_argument("--out", type=Path, help="the PNG (default: <store>/<figure>_<label>_seed<k>.png)")
-    plot.set_defaults(run=_plot)
-    bench = commands.add_parser("bench", help="speed benchmarks: prediction latency, update cost")
-    benches = bench.add_subparsers(dest="benchmark", required=True)
-    predict = benches.add_parser("predict", help="the snapshot's predict against GPy's, one process")
-    defaults = _defaults_of(benchmarks.predict_latency)
-    predict.add_argument(
-        "--models", type=int, default=defaults["num_models"], help="number of local models K"
+
+
+def _add_bench(commands) -> None:
+    bench = commands.add_parser(
+        "bench",
+        help="speed benchmarks: prediction latency, update cost",
+        description="Speed benchmarks that print their figures; ratios are measured side by side.",
+        formatter_class=_HelpFormatter,
     )
+    benches = bench.add_subparsers(
+        dest="benchmark", required=True, metavar="{predict,update}", help="the benchmark to run"
+    )
+    predict = _add_command(benches, "predict", _bench_predict, "the snapshot's predict against GPy's")
+    defaults = _defaults_of(benchmarks.predict_latency)
+    predict.add_argument("--models", type=int, default=defaults["num_models"], help="local models K")
     predict.add_argument(
         "--inducing", type=int, default=defaults["num_inducing"], help="inducing inputs per model M"
     )
@@ -271,17 +364,27 @@ def build_parser() -> argparse.ArgumentParser:
     predict.add_argument("--outputs", type=int, default=defaults["num_outputs"], help="output dimension R")
     predict.add_argument("--batch", type=int, default=defaults["batch"], help="queries in the batched call")
     predict.add_argument("--repeats", type=int, default=defaults["repeats"], help="timed single-query calls")
-    predict.add_argument("--weighting", choices=WEIGHTING_RULES, default=defaults["weighting"])
-    predict.add_argument("--seed", type=int, default=defaults["seed"])
-    predict.set_defaults(run=_bench_predict)
-    update = benches.add_parser("update", help="a SolarGP update against SGPR refit, as data grows")
+    predict.add_argument(
+        "--weighting", choices=SOLAR_WEIGHTING_RULES, default=defaults["weighting"], help="mixture rule"
+    )
+    predict.add_argument(
+        "--w-gen", type=float, default=defaults["w_gen"], help="w_gen of the local_precision rule"
+    )
+    predict.add_argument("--seed", type=int, default=defaults["seed"], help="seed of the random models")
+    update = _add_command(
+        benches, "update", _bench_update, "a SolarGP update against SGPR refit, as data grows"
+    )
     defaults = _defaults_of(benchmarks.update_cost)
-    update.add_argument("--pairs", type=int, nargs="+", default=list(defaults["pairs"]), help="pairs seen")
+    update.add_argument(
+        "--pairs", type=int, nargs="+", default=list(defaults["pairs"]), help="counts of pairs seen"
+    )
     update.add_argument("--batch", type=int, default=defaults["batch"], help="pairs per timed update")
     update.add_argument(
         "--repeats", type=int, default=defaults["repeats"], help="timed SolarGP updates per size (median)"
     )
-    update.add_argument("--inducing", type=int, default=defaults["num_inducing"])
+    update.add_argument(
+        "--inducing", type=int, default=defaults["num_inducing"], help="inducing inputs per model M"
+    )
     update.add_argument(
         "--max-iters", type=int, default=defaults["max_iters"], help="SolarGP iterations per model"
     )
@@ -291,25 +394,63 @@ def build_parser() -> argparse.ArgumentParser:
         default=defaults["refit_max_iters"],
         help="cap on the refit's iterations",
     )
-    update.set_defaults(run=_bench_update)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``solar-gp``."""
+    parser = argparse.ArgumentParser(prog="solar-gp", description=__doc__, formatter_class=_HelpFormatter)
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="-v: log what solar_gp does (INFO); -vv: debug detail, GPy's and paramz's log lines too",
+    )
+    commands = parser.add_subparsers(
+        dest="command",
+        metavar="{run,demo,sweep,plot,bench}",
+        help=f"the command (default: {DEFAULT_COMMAND})",
+    )
+    _add_run(commands)
+    _add_demo(commands)
+    _add_sweep(commands)
+    _add_plot(commands)
+    _add_bench(commands)
     return parser
 
 
+def configure_logging(verbosity: int) -> None:
+    """Log to stderr: warnings only by default; solar_gp's INFO with ``-v``; everything with ``-vv``.
+
+    GPy and paramz log a line for every model built ("initializing Y", ...); they are shown only at
+    ``-vv``, so that ``-v`` says what SolarGP does.
+    """
+    level = {0: logging.WARNING, 1: logging.INFO}.get(verbosity, logging.DEBUG)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(level)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s: %(message)s"))
+    logging.basicConfig(
+        level=logging.DEBUG if verbosity >= 2 else logging.WARNING, handlers=[handler], force=True
+    )
+    logging.getLogger("solar_gp").setLevel(level)
+    logging.captureWarnings(True)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``solar-gp``; with no command, the default job."""
+    """Entry point of ``solar-gp``; with no command, the default job.
+
+    A bad config or argument value ends the command with its message on stderr and exit status 2.
+    """
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if args.command is None:
         args = parser.parse_args(argv + [DEFAULT_COMMAND])
-    logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING,
-        format="%(asctime)s %(name)s %(levelname)s: %(message)s",
-    )
+    configure_logging(args.verbose)
     try:
         return args.run(args)
     except ValueError as err:
-        parser.error(str(err))
+        parser.exit(2, f"{parser.prog}: error: {err}\n")
 
 
 if __name__ == "__main__":

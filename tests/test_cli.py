@@ -163,3 +163,105 @@ def test_bench_needs_a_benchmark(capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["bench"])
     assert exit_info.value.code == 2
+
+
+def test_help_describes_every_command_and_shows_the_defaults(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["demo", "--help"])
+    out = capsys.readouterr().out
+    assert "Stream a growing sine into SolarGP" in out
+    assert "--batches BATCHES     batches streamed (default: 8)" in out
+    assert "(default: local_precision)" in out
+    parser = cli.build_parser()
+    commands = parser._subparsers._group_actions[0].choices
+    benches = commands["bench"]._subparsers._group_actions[0].choices
+    for name, command in [*commands.items(), *benches.items()]:
+        for action in command._actions:
+            assert action.help, f"{name} {action.option_strings or action.dest} has no help"
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (
+            "name: t\nmodel:\n  kind: solar\n  params: {w_gen: high}\n",
+            "line 4: model.params.w_gen must be of type float",
+        ),
+        (
+            "name: t\ntrajectroy: {shape: circle}\n",
+            "line 2: unknown key(s) ['trajectroy'] in TeleopConfig (did you mean 'trajectory'?)",
+        ),
+        (
+            "name: t\ntrajectory:\n  shape: circle\n  params: {radus: 0.1}\n",
+            "line 4: trajectory.params.radus: trajectory 'circle' got an unexpected keyword argument "
+            "'radus' (did you mean 'radius'?)",
+        ),
+        ("# only a comment\n", "the config file is empty"),
+        ("name: t\nrobot: {kind: [planar\n", "line 3: not valid YAML"),
+    ],
+)
+def test_config_errors_name_file_line_and_key_without_a_usage_line(tmp_path, capsys, text, message):
+    path = tmp_path / "case.yaml"
+    path.write_text(text)
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["run", "--config", str(path)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"solar-gp: error: {path}, {message}" in err or f"solar-gp: error: {path}: {message}" in err
+    assert "usage:" not in err and "Traceback" not in err
+
+
+def test_a_directory_as_config_is_refused_clearly(tmp_path, capsys):
+    (tmp_path / "star.yaml").write_text("name: star\n")
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--config", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert f"{tmp_path} is a directory: give a case file, e.g. {tmp_path / 'star.yaml'}" in err
+
+
+def test_run_reports_progress_on_stderr_as_plain_lines(tmp_path, capsys):
+    assert cli.main(["run", "--config", str(small_case(tmp_path))]) == 0
+    captured = capsys.readouterr()
+    assert "seed 0: 24/24 steps" in captured.err and "\r" not in captured.err
+    assert "steps" not in captured.out
+
+
+def test_verbose_shows_solar_gp_and_hides_gpy_log_lines(tmp_path, capsys):
+    assert cli.main(["-v", "run", "--config", str(small_case(tmp_path))]) == 0
+    err = capsys.readouterr().err
+    assert "solar_gp.teleop.loop INFO: initialised SolarGP" in err and "initializing Y" not in err
+    assert "update at step" not in err  # the loop's DEBUG records move the progress bar only
+    assert cli.main(["-vv", "run", "--config", str(small_case(tmp_path))]) == 0
+    err = capsys.readouterr().err
+    assert "GP INFO: initializing Y" in err and "update at step" in err
+
+
+def test_every_weighting_rule_is_accepted_by_bench_predict(capsys):
+    argv = ["bench", "predict", "--models", "3", "--inducing", "5", "--repeats", "40", "--batch", "20"]
+    assert cli.main([*argv, "--weighting", "local_precision"]) == 0
+    out = capsys.readouterr().out
+    assert "weighting='local_precision'" in out and float(out.rsplit(":", 1)[1]) < 1e-8
+
+
+def test_w_gen_near_one_and_an_unreachable_path_are_warned_about(tmp_path, capsys):
+    path = tmp_path / "far.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "far",
+                "robot": {"kind": "planar", "link_lengths": [0.4, 0.35, 0.25]},
+                "trajectory": {
+                    "shape": "circle",
+                    "num_points": 8,
+                    "centre_offset": [0.0, 0.0],
+                    "params": {"radius": 0.5},
+                },
+                "model": {"kind": "solar", "params": {"num_inducing": 8, "max_iters": 2, "w_gen": 0.999}},
+                "loop": {"num_init": 10, "num_train_passes": 1, "frozen_pass": False},
+            }
+        )
+    )
+    assert cli.main(["run", "--config", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert "model 'solar': w_gen 0.999 opens a new local model for nearly every pair" in err
+    assert "waypoints lie beyond the arm's reach of 1.000 m" in err

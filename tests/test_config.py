@@ -6,7 +6,9 @@ from dataclasses import dataclass
 import pytest
 
 from solar_gp.experiment.config import (
+    ConfigError,
     TeleopConfig,
+    case_files,
     from_mapping,
     load_config,
     parse_assignments,
@@ -98,3 +100,63 @@ def test_bad_assignments_name_the_item(items, message):
 def test_grid_rejects_an_empty_value():
     with pytest.raises(ValueError, match="empty value in w_gen="):
         parse_grid(["w_gen=0.8,,0.9"])
+
+
+def test_load_config_locates_each_error_by_file_line_and_key(tmp_path):
+    path = tmp_path / "case.yaml"
+    path.write_text("name: t\nloop:\n  num_init: 10\n  train_every: ten\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(TeleopConfig, path)
+    error = info.value
+    assert (error.file, error.line, error.path) == (path, 4, ("loop", "train_every"))
+    assert str(error) == f"{path}, line 4: loop.train_every must be of type int (an integer), got 'ten'"
+
+
+def test_list_entries_are_located_by_their_own_line(tmp_path):
+    path = tmp_path / "case.yaml"
+    path.write_text("name: t\nq0:\n  - 0.3\n  - zero\n  - 0.9\n")
+    with pytest.raises(ConfigError, match=r"line 4: q0\[1\] must be of type float \(a number\), got 'zero'"):
+        load_config(TeleopConfig, path)
+
+
+def test_unknown_keys_suggest_the_nearest_valid_one():
+    with pytest.raises(
+        ConfigError, match=r"unknown key\(s\) \['rate_hzz'\] in loop \(did you mean 'rate_hz'\?\)"
+    ):
+        from_mapping(TeleopConfig, {"loop": {"rate_hzz": 50}})
+    with pytest.raises(ConfigError, match=r"unknown model kind 'sollar' \(did you mean 'solar'\?\)"):
+        from_mapping(TeleopConfig, {"model": {"kind": "sollar"}})
+    with pytest.raises(ConfigError, match=r"unknown trajectory shape 'hexagon'"):
+        from_mapping(TeleopConfig, {"trajectory": {"shape": "hexagon"}})
+
+
+def test_model_params_are_checked_against_the_model_class():
+    with pytest.raises(
+        ConfigError, match=r"model.params.w_gen must be of type float \(a number\), got 'high'"
+    ):
+        from_mapping(TeleopConfig, {"model": {"kind": "solar", "params": {"w_gen": "high"}}})
+    with pytest.raises(ConfigError, match=r"model.params.num_inducers: model 'solar' \(SolarGP\) got an "):
+        from_mapping(TeleopConfig, {"model": {"params": {"num_inducers": 3}}})
+    with pytest.raises(ConfigError, match=r"baselines\[0\].params.max_point: model 'exact_gp'"):
+        from_mapping(TeleopConfig, {"baselines": [{"kind": "exact_gp", "params": {"max_point": 5}}]})
+    config = from_mapping(
+        TeleopConfig, {"model": {"kind": "local_gpr", "params": {"w_gen": 1, "num_nearest": None}}}
+    )
+    assert config.model.params == {"w_gen": 1, "num_nearest": None}
+
+
+def test_config_errors_are_value_errors_and_empty_files_are_refused(tmp_path):
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("\n# nothing here\n")
+    with pytest.raises(ValueError, match="empty.yaml: the config file is empty"):
+        load_config(TeleopConfig, empty)
+    with pytest.raises(ValueError, match="is a directory: give a case file"):
+        load_config(TeleopConfig, tmp_path)
+
+
+def test_case_files_are_discovered_by_name(tmp_path):
+    for name in ("star", "circle"):
+        (tmp_path / f"{name}.yaml").write_text(f"name: {name}\n")
+    assert list(case_files(tmp_path)) == ["circle", "star"]
+    with pytest.raises(ValueError, match="no case file"):
+        case_files(tmp_path / "nowhere")

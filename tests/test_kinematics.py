@@ -188,3 +188,15 @@ def test_rejects_bad_construction(build, message):
 def test_rejects_bad_calls(call, message):
     with pytest.raises(ValueError, match=message):
         call(spatial_arm(3))
+
+
+def test_beyond_reach_measures_from_the_base_origin():
+    planar = PlanarArm([0.5, 0.5])
+    assert planar.beyond_reach([[0.99, 0.0], [0.0, 1.01]]).tolist() == [False, True]
+    base = np.eye(4)
+    base[:3, 3] = [1.0, 2.0, 3.0]
+    arm = SerialArm([(0.5, 0.0, 0.0)], base=base)
+    np.testing.assert_array_equal(arm.base_origin, [1.0, 2.0, 3.0])
+    assert arm.beyond_reach([[1.4, 2.0, 3.0], [1.6, 2.0, 3.0]]).tolist() == [False, True]
+    with pytest.raises(ValueError, match="positions must be N x 3"):
+        arm.beyond_reach([[0.0, 0.0]])

@@ -381,3 +381,12 @@ def test_a_model_or_robot_of_the_wrong_kind_raises_type_error(arm):
         run_teleop(object(), arm, pentagon_path(arm, 5), q0=Q0)
     with pytest.raises(TypeError, match="robot"):
         run_teleop(FakeModel(Q0), "arm", pentagon_path(arm, 5), q0=Q0)
+
+
+def test_result_repr_summarises_the_run(arm):
+    result = run_teleop(
+        FakeModel(Q0), arm, pentagon_path(arm, 5), q0=Q0, num_init=3, num_train_passes=1, rng=0
+    )
+    text = repr(result)
+    assert text.startswith("TeleopResult(10 steps, 2 passes, RMSE per pass [mm] [")
+    assert "(last frozen)" in text and f"{result.update_steps.size} updates, 0 failed)" in text

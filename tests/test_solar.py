@@ -250,6 +250,8 @@ def test_predict_shapes_and_positive_variance():
         ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
         ({"base_inducing": 0}, "base_inducing"),
         ({"max_iters": -1}, "max_iters"),
+        ({"w_gen": "0.5"}, r"w_gen must be a number \(float\), got '0.5'"),
+        ({"inducing_refresh": None}, "inducing_refresh must be a number"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):
@@ -319,3 +321,17 @@ def test_bad_initialize_input():
         SolarGP().initialize(np.zeros((5, 1)), np.full((5, 2), np.inf))
     with pytest.raises(ValueError, match="kernel has input_dim 2"):
         SolarGP(kernel=GPy.kern.RBF(2)).initialize(np.zeros((5, 1)), np.zeros((5, 2)))
+
+
+def test_repr_shows_the_settings_and_what_was_learned():
+    solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=5, seed=0)
+    assert repr(solar) == (
+        "SolarGP(num_inducing=6, w_gen=0.5, weighting='local_precision', new_model_seeding='posterior', "
+        "max_iters=5; not initialised)"
+    )
+    X, Y = sine_batch(0.0, 1.0)
+    solar.initialize(X, Y)
+    assert repr(solar).endswith(f"; 1 local model(s) of [{X.shape[0]}] pairs, d=1, R={Y.shape[1]})")
+    assert repr(solar.snapshot()) == (
+        f"PredictorSnapshot(K=1 models, M=[6], d=1, R={Y.shape[1]}, weighting='precision', numpy_only=True)"
+    )

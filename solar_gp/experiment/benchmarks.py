@@ -22,7 +22,7 @@ import numpy as np
 from ..baselines import BatchSGPR
 from ..local.mixture import mixture_predict
 from ..local.snapshot import PredictorSnapshot
-from ..local.solar import SolarGP
+from ..local.solar import SolarGP, mixture_rule
 
 
 @dataclass(frozen=True)
@@ -79,14 +79,19 @@ def predict_latency(
     batch: int = 1000,
     repeats: int = 20000,
     weighting: str = "precision",
+    w_gen: float = 0.98,
     seed: int = 0,
 ) -> PredictLatency:
     """Time one query and a batch through the snapshot, one GPy predict, GPy's loop and the reference.
 
     Single queries cycle through 256 distinct arrays, so that GPy's kernel cache never answers.
+
+    :param weighting: a SolarGP weighting rule (:data:`~solar_gp.local.solar.SOLAR_WEIGHTING_RULES`).
+    :param w_gen: the new-model threshold that ``"local_precision"`` measures proximity by.
     """
     rng = np.random.default_rng(seed)
     models, centers, W = _random_sparse_gps(rng, num_models, num_inducing, input_dim, num_outputs)
+    weighting, W = mixture_rule(weighting, W, w_gen)
     snapshot = PredictorSnapshot.from_models(models, centers, W, weighting=weighting)
     pool = [centers[rng.integers(num_models)] + rng.normal(size=(1, input_dim)) for _ in range(256)]
     batches = [rng.uniform(-2.5, 2.5, size=(batch, input_dim)) for _ in range(4)]

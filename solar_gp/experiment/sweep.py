@@ -21,9 +21,9 @@ from typing import Any
 
 import joblib
 import numpy as np
-from tqdm import tqdm
 
 from .config import to_mapping
+from .progress import progress_bar
 from .runner import ModelConfig, TeleopConfig, run_case
 
 logger = logging.getLogger(__name__)
@@ -145,7 +145,8 @@ def execute_all(
     :param n_jobs: local processes (joblib); ignored with ``scheduler``.
     :param scheduler: address of a Dask distributed scheduler (``"tcp://host:8786"``) to run on its
         workers instead (needs the ``dask`` extra: ``pip install "solar_gp[dask]"``).
-    :param progress: show a progress bar (tqdm, on a terminal only).
+    :param progress: show progress on stderr (a tqdm bar on a terminal, a line every few seconds
+        otherwise; see :mod:`solar_gp.experiment.progress`).
     """
     records = {}  # path -> record
     todo = []
@@ -160,9 +161,11 @@ def execute_all(
         results = joblib.Parallel(n_jobs=-1 if scheduler else n_jobs, return_as="generator_unordered")(
             joblib.delayed(_indexed)(i, run) for i, run in enumerate(todo)
         )
-        for i, record in tqdm(results, total=len(todo), disable=None if progress else True, unit="run"):
-            _store(todo[i], record, out)
-            records[todo[i].path(out)] = record
+        with progress_bar(total=len(todo), desc="sweep", unit="run", enabled=progress and bool(todo)) as bar:
+            for i, record in results:
+                _store(todo[i], record, out)
+                records[todo[i].path(out)] = record
+                bar.update()
     return [records[run.path(out)] for run in runs]
 
 

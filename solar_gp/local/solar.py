@@ -291,19 +291,8 @@ class SolarGP:
         )
 
     def _mixture_rule(self) -> tuple[str, np.ndarray]:
-        """The rule of :mod:`~solar_gp.local.mixture` and the metric [d] the mixture weighs with.
-
-        ``"local_precision"`` is ``"precision"`` under the metric ``g W``: ``w_k^g`` is the proximity
-        of eq. (11) under ``g W``. Its limits: at w_gen 1 (``g`` infinite) the nearest model alone; at
-        w_gen 0 no second model ever opens, and plain precision weighting is as good as any.
-        """
-        if self.weighting != "local_precision":
-            return self.weighting, self.W
-        if self.w_gen >= 1.0:
-            return "nearest", self.W
-        if self.w_gen <= 0.0:
-            return "precision", self.W
-        return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(self.w_gen) * self.W
+        """The rule of :mod:`~solar_gp.local.mixture` and the metric [d] the mixture weighs with."""
+        return mixture_rule(self.weighting, self.W, self.w_gen)
 
     # ------------------------------------------------------------------ state
 
@@ -373,6 +362,27 @@ class SolarGP:
             f"{type(self).__name__}({settings}; {self.num_models} local model(s) of "
             f"{self.pair_counts.tolist()} pairs, d={self.input_dim}, R={self.output_dim})"
         )
+
+
+def mixture_rule(weighting: str, W: np.ndarray, w_gen: float) -> tuple[str, np.ndarray]:
+    """The rule of :mod:`~solar_gp.local.mixture` and the metric [d] that a SolarGP ``weighting`` means.
+
+    ``"local_precision"`` is ``"precision"`` under the metric ``g W``: ``w_k^g`` is the proximity
+    of eq. (11) under ``g W``. Its limits: at w_gen 1 (``g`` infinite) the nearest model alone; at
+    w_gen 0 no second model ever opens, and plain precision weighting is as good as any. Every other
+    rule keeps W.
+
+    :param weighting: one of :data:`SOLAR_WEIGHTING_RULES`.
+    :param W: [d] the diagonal of the metric of eq. (11).
+    :param w_gen: the new-model threshold.
+    """
+    if weighting != "local_precision":
+        return weighting, W
+    if w_gen >= 1.0:
+        return "nearest", W
+    if w_gen <= 0.0:
+        return "precision", W
+    return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(w_gen) * W
 
 
 def _subset(X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:
