@@ -45,9 +45,11 @@ def _run(args: argparse.Namespace) -> int:
     loop = config.loop
     num_steps = (loop.num_train_passes + int(loop.frozen_pass)) * config.trajectory.num_points
     for seed in seeds:
-        bar = progress_bar(
-            total=num_steps if loop.rate_hz is None else None, desc=f"seed {seed}", unit="step"
-        )
+        if loop.rate_hz is None:
+            bar = progress_bar(total=num_steps, desc=f"seed {seed}", unit="step")
+        else:  # the parallel runtime runs in wall-clock time and logs no steps
+            duration = f"{num_steps / loop.rate_hz:.0f} s at {loop.rate_hz:g} Hz"
+            bar = progress_bar(total=None, desc=f"seed {seed}, parallel, {duration}", unit="step")
         with LoopProgress(bar):
             result = run_case(config, seed)
         summary = result.summary()

@@ -265,3 +265,10 @@ def test_w_gen_near_one_and_an_unreachable_path_are_warned_about(tmp_path, capsy
     err = capsys.readouterr().err
     assert "model 'solar': w_gen 0.999 opens a new local model for nearly every pair" in err
     assert "waypoints lie beyond the arm's reach of 1.000 m" in err
+
+
+def test_sweep_reports_progress_on_stderr(tmp_path, capsys):
+    argv = ["sweep", "--config", str(small_case(tmp_path)), "--seeds", "0", "--out", str(tmp_path / "s")]
+    assert cli.main(argv) == 0
+    err = capsys.readouterr().err
+    assert "sweep: 1/1 runs" in err and "\r" not in err

@@ -254,7 +254,7 @@ def _unknown(what: str, name: str, valid: Iterable[str]) -> str:
 
 
 def _suggestion(name, valid: Iterable[str]) -> str:
-    """``"; did you mean 'x'?"`` for the valid name closest to ``name``, or nothing."""
+    """``" (did you mean 'x'?)"`` for the valid name closest to ``name``, or nothing."""
     close = difflib.get_close_matches(str(name), list(valid), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
