@@ -1,4 +1,4 @@
-"""Tests for Baxter's left arm against the reference poses of EXPERIMENTS.md."""
+"""Tests for Baxter's left arm against the reference poses of docs/experiments.md."""
 
 import numpy as np
 import pytest
