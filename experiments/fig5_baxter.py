@@ -17,9 +17,8 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-from solar_gp.experiment.config import load_config
+from solar_gp.experiment.config import ModelConfig, TeleopConfig, load_config
 from solar_gp.experiment.plots import plot_error_timeline
-from solar_gp.experiment.runner import ModelConfig, TeleopConfig
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
 from solar_gp.experiment.tables import mean_std
 

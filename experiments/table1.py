@@ -15,9 +15,9 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-from solar_gp.experiment.config import case_files, load_config, parse_assignments
+from solar_gp.experiment.config import ModelConfig, TeleopConfig, case_files, load_config, parse_assignments
 from solar_gp.experiment.plots import plot_teleop_paths
-from solar_gp.experiment.runner import ModelConfig, TeleopConfig, shrunk
+from solar_gp.experiment.runner import shrunk
 from solar_gp.experiment.sweep import execute_all, runs_of, summarize
 from solar_gp.experiment.tables import summary_cell
 

@@ -15,8 +15,7 @@ from dataclasses import replace
 from itertools import product
 from pathlib import Path
 
-from solar_gp.experiment.config import case_files, load_config
-from solar_gp.experiment.runner import TeleopConfig
+from solar_gp.experiment.config import TeleopConfig, case_files, load_config
 from solar_gp.experiment.sweep import Run, execute_all, summarize
 from solar_gp.experiment.tables import mean_std
 

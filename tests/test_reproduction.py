@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from solar_gp.experiment.config import case_files, load_config
-from solar_gp.experiment.runner import ModelConfig, TeleopConfig, run_case
+from solar_gp.experiment.config import ModelConfig, TeleopConfig, case_files, load_config
+from solar_gp.experiment.runner import run_case
 from solar_gp.experiment.sine import GrowingSineConfig, run_growing_sine
 
 pytestmark = pytest.mark.slow

@@ -22,9 +22,9 @@ from typing import Any
 import joblib
 import numpy as np
 
-from .config import to_mapping
+from .config import ModelConfig, TeleopConfig, to_mapping
 from .progress import progress_bar
-from .runner import ModelConfig, TeleopConfig, run_case
+from .runner import run_case
 
 logger = logging.getLogger(__name__)
 
