@@ -435,7 +435,6 @@ def configure_logging(verbosity: int) -> None:
         level=logging.DEBUG if verbosity >= 2 else logging.WARNING, handlers=[handler], force=True
     )
     logging.getLogger("solar_gp").setLevel(level)
-    logging.captureWarnings(True)
 
 
 def main(argv: list[str] | None = None) -> int:

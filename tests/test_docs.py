@@ -90,3 +90,11 @@ def test_the_command_line_page_lists_every_case_file_key():
     page = (ROOT / "docs" / "cli.md").read_text()
     missing = [key for key in config_keys(TeleopConfig) if f"`{key}`" not in page]
     assert not missing, f"docs/cli.md does not describe the case-file keys {missing}"
+
+
+def test_the_readme_is_a_front_page_whose_links_exist():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) < 200
+    assert "pip install -e . && solar-gp" in text and 'pip install -e ".[test]" && python -m pytest' in text
+    links = re.findall(r"\]\((docs/[^)#]+)", text)
+    assert links and all((ROOT / link).is_file() for link in links), links
