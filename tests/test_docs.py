@@ -98,3 +98,13 @@ def test_the_readme_is_a_front_page_whose_links_exist():
     assert "pip install -e . && solar-gp" in text and 'pip install -e ".[test]" && python -m pytest' in text
     links = re.findall(r"\]\((docs/[^)#]+)", text)
     assert links and all((ROOT / link).is_file() for link in links), links
+
+
+def test_the_config_error_shown_in_the_readme_is_what_the_command_prints(tmp_path, capsys, monkeypatch):
+    star = (ROOT / "configs" / "table1" / "star.yaml").read_text()
+    (tmp_path / "star.yaml").write_text(star.replace("w_gen: 0.98", "w_gen: high"))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--config", "star.yaml"])
+    printed = capsys.readouterr().err.strip()
+    assert printed in (ROOT / "README.md").read_text() and printed in (ROOT / "docs" / "cli.md").read_text()
