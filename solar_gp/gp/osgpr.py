@@ -32,8 +32,8 @@ class OSGPR(SparseGP):
         self, X, Y, kernel, Z, prior: StreamingPrior | None = None, likelihood=None, name: str = "osgpr"
     ):
         streaming = prior is not None
-        X = as_matrix(X, "X", allow_empty=streaming)
-        Y = as_matrix(Y, "Y", allow_empty=streaming)
+        X = as_matrix(X, "X", allow_empty=streaming).copy()  # GPy keeps a view: the caller may reuse X
+        Y = as_matrix(Y, "Y", allow_empty=streaming).copy()
         matching_rows(X, Y)
         Z = as_matrix(Z, "Z", columns=X.shape[1]).copy()
         if kernel.input_dim != X.shape[1]:
@@ -109,6 +109,23 @@ class OSGPR(SparseGP):
             likelihood=self.likelihood.copy(),
             name=self.name,
         )
+
+    def save(self, file) -> None:
+        """Write this model to ``file``, a path or a binary file object (see docs/file-format.md)."""
+        from ..persistence import save
+
+        save(self, file)
+
+    @classmethod
+    def load(cls, file) -> OSGPR:
+        """The model saved in ``file`` (a path or a binary file object) by :meth:`save`.
+
+        :raises ValueError: naming the file, if it is truncated, corrupted, of another format version
+            or kind, or altered.
+        """
+        from ..persistence import load
+
+        return load(file, cls)
 
     def inducing_posterior(self) -> tuple[np.ndarray, np.ndarray]:
         """``(m_b [M, R], S_b [M, M])``: q(f(Z)) of this model; for inspection and tests."""

@@ -259,6 +259,23 @@ class PredictorSnapshot:
         """Whether prediction runs on numpy arrays only (all kernels RBF)."""
         return self._kernels is None
 
+    def save(self, file):
+        """Write this snapshot to ``file``, a path or a binary file object (see docs/file-format.md)."""
+        from solar_gp.persistence import save
+
+        save(self, file)
+
+    @classmethod
+    def load(cls, file):
+        """The snapshot saved in ``file`` (a path or a binary file object) by :meth:`save`.
+
+        :raises ValueError: naming the file, if it is truncated, corrupted, of another format version
+            or kind, or altered.
+        """
+        from solar_gp.persistence import load
+
+        return load(file, cls)
+
     def __setattr__(self, name, value):
         raise AttributeError(f"{type(self).__name__} is immutable")
 

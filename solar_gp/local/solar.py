@@ -299,6 +299,27 @@ class SolarGP:
 
     # ------------------------------------------------------------------ state
 
+    def save(self, file) -> None:
+        """Write the settings and the learned state to ``file``, a path or a binary file object.
+
+        A loaded model predicts exactly as this one and, given the same data, updates to the same
+        model (see docs/file-format.md).
+        """
+        from ..persistence import save
+
+        save(self, file)
+
+    @classmethod
+    def load(cls, file) -> SolarGP:
+        """The model saved in ``file`` (a path or a binary file object) by :meth:`save`.
+
+        :raises ValueError: naming the file, if it is truncated, corrupted, of another format version
+            or kind, or altered.
+        """
+        from ..persistence import load
+
+        return load(file, cls)
+
     def _require_state(self) -> _State:
         if self._state is None:
             raise RuntimeError("SolarGP is not initialised: call initialize(X, Y) first")

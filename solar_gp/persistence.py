@@ -1,0 +1,587 @@
+"""The file format of trained models: ``OSGPR``, ``SolarGP`` and ``PredictorSnapshot`` (docs/file-format.md).
+
+A file is a NumPy ``.npz`` archive (a zip of ``.npy`` arrays) that loads with ``allow_pickle=False``:
+one entry ``metadata`` holds a JSON document (the format's name and version, the package version, the
+kind of object, every setting, the GPy kernels and likelihoods as GPy's own ``to_dict`` dictionaries
+with their constraints, the random generator's state, and the dtype, shape and SHA-256 of every other
+entry); every other entry is a float64 or int64 array. Loading never runs code from the file: no
+pickle, and GPy classes are instantiated only from :data:`ALLOWED_GPY_CLASSES`. A file that is
+truncated, corrupted, of another version or kind, or whose arrays do not match their checksums is
+refused with a ``ValueError`` naming the file and the fault.
+
+The classes expose this module as ``save(file)`` and the classmethod ``load(file)``; ``file`` is a
+path or a binary file object (``io.BytesIO``). Saving to a path is atomic (a temporary file in the
+same directory, then a rename), so a file on disk is always complete.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import json
+import logging
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import GPy
+import numpy as np
+import paramz
+
+from .gp import OSGPR, StreamingPrior, linalg
+from .local.partition import Partition
+from .local.snapshot import _STATE as SNAPSHOT_STATE
+from .local.snapshot import PredictorSnapshot
+from .local.solar import SolarGP, _State
+
+logger = logging.getLogger(__name__)
+
+FORMAT_NAME = "solar_gp model"
+FORMAT_VERSION = 1
+METADATA = "metadata"
+"""The archive entry holding the JSON metadata."""
+
+ALLOWED_GPY_CLASSES = frozenset(
+    {
+        "GPy.kern.RBF",
+        "GPy.kern.Matern32",
+        "GPy.kern.Matern52",
+        "GPy.kern.Exponential",
+        "GPy.kern.RatQuad",
+        "GPy.kern.Linear",
+        "GPy.kern.Bias",
+        "GPy.kern.White",
+        "GPy.kern.StdPeriodic",
+        "GPy.kern.Add",
+        "GPy.kern.Prod",
+        "GPy.likelihoods.Gaussian",
+        "GPy.likelihoods.link_functions.Identity",
+    }
+)
+"""The GPy classes a file may name (GPy's ``from_dict`` instantiates the class a dictionary names)."""
+
+_TRANSFORMS = {
+    cls.__name__: cls
+    for cls in (
+        paramz.transformations.Logexp,
+        paramz.transformations.Exponent,
+        paramz.transformations.NegativeLogexp,
+        paramz.transformations.NegativeExponent,
+        paramz.transformations.Square,
+    )
+}
+"""Parameter transformations without arguments; ``Logistic`` (bounds) and fixes are handled apart."""
+
+_ARRAY_DTYPES = ("<f8", "<i8")
+_BIT_GENERATORS = ("PCG64", "PCG64DXSM", "SFC64")
+"""Bit generators whose state is plain JSON (integers); ``np.random.default_rng`` uses PCG64."""
+
+KINDS = {"OSGPR": OSGPR, "SolarGP": SolarGP, "PredictorSnapshot": PredictorSnapshot}
+"""The kinds of object a file can hold."""
+
+
+# ---------------------------------------------------------------------------------------- entry points
+
+
+def save(obj: OSGPR | SolarGP | PredictorSnapshot, file: str | os.PathLike | BinaryIO) -> None:
+    """Write ``obj`` to ``file`` (a path, written atomically, or a binary file object).
+
+    :raises ValueError: if ``obj`` holds something the format cannot represent (a GPy class outside
+        :data:`ALLOWED_GPY_CLASSES`, parameter priors, a setting of an unknown type); nothing is written.
+    """
+    kind = _kind_of(type(obj))
+    writer = _Writer()
+    body = _ENCODERS[kind](obj, writer)
+    metadata = {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "package_version": _package_version(),
+        "kind": kind,
+        "jitter": linalg.get_jitter(),
+        kind: body,
+        "arrays": {name: _describe(array) for name, array in writer.arrays.items()},
+    }
+    writer.arrays[METADATA] = np.array(json.dumps(metadata, allow_nan=False))
+    if isinstance(file, (str, os.PathLike)):
+        _write_atomically(Path(file), writer.arrays)
+    else:
+        np.savez(file, **writer.arrays)
+
+
+def load(file: str | os.PathLike | BinaryIO, expected: type) -> Any:
+    """Read an object of class ``expected`` (``OSGPR``, ``SolarGP`` or ``PredictorSnapshot``) from ``file``.
+
+    :raises ValueError: naming the file, if it is not a complete, intact file of this format and
+        version holding an object of that kind.
+    """
+    source = _name_of(file)
+    kind = _kind_of(expected)
+    reader = _Reader.open(file, source)
+    found = reader.metadata.get("kind")
+    if found != kind:
+        raise ValueError(f"{source}: the file holds {found!r}, not {kind!r}")
+    try:
+        with linalg.single_threaded_blas():
+            return _DECODERS[kind](_field(reader.metadata, kind, dict), reader)
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, np.linalg.LinAlgError) as err:
+        raise ValueError(f"{source}: invalid {kind} in the file: {err}") from None
+
+
+def _kind_of(cls: type) -> str:
+    for kind, base in KINDS.items():
+        if issubclass(cls, base):
+            return kind
+    raise ValueError(f"cannot save or load {cls.__name__}: the file format holds {sorted(KINDS)}")
+
+
+def _package_version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _name_of(file) -> str:
+    if isinstance(file, (str, os.PathLike)):
+        return str(file)
+    name = getattr(file, "name", None)
+    return str(name) if isinstance(name, str) else f"<{type(file).__name__}>"
+
+
+def _write_atomically(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    descriptor, partial = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".partial")
+    try:
+        with os.fdopen(descriptor, "wb") as handle:
+            np.savez(handle, **arrays)
+        os.replace(partial, path)
+    except BaseException:
+        Path(partial).unlink(missing_ok=True)
+        raise
+
+
+# ---------------------------------------------------------------------------------------- the container
+
+
+def _describe(array: np.ndarray) -> dict:
+    return {"dtype": array.dtype.str, "shape": list(array.shape), "sha256": _digest(array)}
+
+
+def _digest(array: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
+
+
+class _Writer:
+    """Collects the arrays of a file under unique names."""
+
+    def __init__(self):
+        self.arrays: dict[str, np.ndarray] = {}
+
+    def add(self, name: str, array, dtype=float) -> str:
+        array = np.array(array, dtype=dtype)
+        if array.dtype.str not in _ARRAY_DTYPES:
+            raise ValueError(f"array {name!r} has dtype {array.dtype}, not float64 or int64")
+        if name in self.arrays or name == METADATA:
+            raise ValueError(f"array name {name!r} is used twice")
+        self.arrays[name] = array
+        return name
+
+
+class _Reader:
+    """The verified contents of a file: its metadata and its arrays, each checked against its checksum."""
+
+    def __init__(self, source: str, metadata: dict, arrays: dict[str, np.ndarray]):
+        self.source, self.metadata, self.arrays = source, metadata, arrays
+
+    @classmethod
+    def open(cls, file, source: str) -> _Reader:
+        try:
+            with np.load(file, allow_pickle=False) as archive:
+                names = list(archive.files)
+                if METADATA not in names:
+                    raise ValueError(f"{source}: not a {FORMAT_NAME} file (no {METADATA!r} entry)")
+                contents = {name: archive[name] for name in names}
+        except AttributeError:
+            raise ValueError(f"{source}: not a {FORMAT_NAME} file (a single .npy array, not .npz)") from None
+        except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+            raise ValueError(f"{source}: truncated or corrupted file ({err})") from None
+        except ValueError as err:
+            if str(err).startswith(source):
+                raise
+            raise ValueError(f"{source}: not a {FORMAT_NAME} file ({err})") from None
+        metadata = cls._metadata(contents.pop(METADATA), source)
+        described = _field(metadata, "arrays", dict, source)
+        if set(described) != set(contents):
+            missing, extra = sorted(set(described) - set(contents)), sorted(set(contents) - set(described))
+            raise ValueError(f"{source}: arrays do not match the metadata (missing {missing}, extra {extra})")
+        for name, array in contents.items():
+            expected = described[name]
+            if not isinstance(expected, dict) or expected.get("dtype") not in _ARRAY_DTYPES:
+                raise ValueError(f"{source}: array {name!r} has no valid description in the metadata")
+            if array.dtype.str != expected["dtype"] or list(array.shape) != expected.get("shape"):
+                raise ValueError(
+                    f"{source}: array {name!r} is {array.dtype.str} {list(array.shape)}, the metadata says "
+                    f"{expected['dtype']} {expected.get('shape')}"
+                )
+            if _digest(array) != expected.get("sha256"):
+                raise ValueError(f"{source}: array {name!r} does not match its SHA-256 checksum")
+            array.flags.writeable = False
+        return cls(source, metadata, contents)
+
+    @staticmethod
+    def _metadata(entry: np.ndarray, source: str) -> dict:
+        if entry.dtype.kind != "U" or entry.shape != ():
+            raise ValueError(f"{source}: the {METADATA!r} entry is not a JSON text")
+        try:
+            metadata = json.loads(str(entry[()]))
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{source}: the metadata is not valid JSON ({err})") from None
+        if not isinstance(metadata, dict) or metadata.get("format") != FORMAT_NAME:
+            raise ValueError(f"{source}: not a {FORMAT_NAME} file")
+        version = metadata.get("format_version")
+        if version != FORMAT_VERSION:
+            raise ValueError(
+                f"{source}: format version {version!r}; this package (solar_gp {_package_version()}) "
+                f"reads version {FORMAT_VERSION}"
+            )
+        jitter = metadata.get("jitter")
+        if jitter != linalg.get_jitter():
+            logger.warning(
+                "%s was saved with jitter %r, the current jitter is %r: predictions may differ",
+                source,
+                jitter,
+                linalg.get_jitter(),
+            )
+        return metadata
+
+    def array(self, name: str, ndim: int | None = None) -> np.ndarray:
+        if not isinstance(name, str) or name not in self.arrays:
+            raise ValueError(f"array {name!r} is not in the file")
+        array = self.arrays[name]
+        if ndim is not None and array.ndim != ndim:
+            raise ValueError(f"array {name!r} must be {ndim}-D, got shape {array.shape}")
+        return array
+
+
+def _field(mapping: dict, key: str, kind: type | tuple[type, ...], source: str = "metadata"):
+    """``mapping[key]``, checked to be of ``kind``."""
+    if not isinstance(mapping, dict) or key not in mapping:
+        raise ValueError(f"{source}: missing {key!r}")
+    value = mapping[key]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise ValueError(f"{source}: {key!r} has the wrong type ({type(value).__name__})")
+    return value
+
+
+# ---------------------------------------------------------------------------------------- GPy objects
+
+
+def _encode_gpy(obj, writer: _Writer, name: str) -> dict:
+    """A GPy kernel or likelihood: GPy's ``to_dict``, its constraints, its parameter values (an array)."""
+    structure = obj.to_dict()
+    _check_classes(structure)
+    return {"gpy": structure, **_encode_parameters(obj, writer, name)}
+
+
+def _decode_gpy(meta: dict, reader: _Reader, base: type):
+    structure = _field(meta, "gpy", dict)
+    _check_classes(structure)
+    obj = base.from_dict(structure)
+    if not isinstance(obj, base):
+        raise ValueError(f"{structure.get('class')} is not a {base.__name__}")
+    _decode_parameters(obj, meta, reader)
+    return obj
+
+
+def _check_classes(structure) -> None:
+    """Refuse a GPy dictionary naming, anywhere inside, a class outside :data:`ALLOWED_GPY_CLASSES`."""
+    if isinstance(structure, dict):
+        if "class" in structure and structure["class"] not in ALLOWED_GPY_CLASSES:
+            raise ValueError(f"GPy class {structure['class']!r} is not among the classes a file may hold")
+        for value in structure.values():
+            _check_classes(value)
+    elif isinstance(structure, list):
+        for value in structure:
+            _check_classes(value)
+
+
+def _encode_parameters(obj, writer: _Writer, name: str) -> dict:
+    """The values (``param_array``) and the constraints, per parameter, of a paramz object."""
+    if obj.priors.size:
+        raise ValueError(f"{obj.name}: parameter priors cannot be saved in the file format")
+    constraints = []
+    for index, parameter in enumerate(obj.flattened_parameters):
+        for transform, indices in parameter.constraints.items():
+            constraints.append(
+                {
+                    "parameter": index,
+                    "name": parameter.name,
+                    **_encode_transform(transform),
+                    "indices": indices.tolist(),
+                }
+            )
+    return {"values": writer.add(f"{name}.values", obj.param_array), "constraints": constraints}
+
+
+def _decode_parameters(obj, meta: dict, reader: _Reader) -> None:
+    """Constrain ``obj`` as saved and set its values (which triggers one update of a model)."""
+    values = reader.array(_field(meta, "values", str), ndim=1)
+    if values.shape != obj.param_array.shape:
+        raise ValueError(f"{obj.name} has {obj.param_array.size} parameters, the file {values.size}")
+    parameters = obj.flattened_parameters
+    obj.unconstrain()
+    for constraint in _field(meta, "constraints", list):
+        index = _field(constraint, "parameter", int)
+        if not 0 <= index < len(parameters) or parameters[index].name != constraint.get("name"):
+            raise ValueError(f"constraint on an unknown parameter {constraint.get('name')!r}")
+        indices = np.array(_field(constraint, "indices", list), dtype=np.int64)
+        if indices.size == 0 or indices.min() < 0 or indices.max() >= parameters[index].size:
+            raise ValueError(f"constraint indices {indices.tolist()} out of range for {constraint['name']!r}")
+        view = parameters[index][indices]
+        transform = _decode_transform(constraint)
+        if transform is None:
+            view.fix(warning=False)
+        else:
+            view.constrain(transform, warning=False)
+    obj[:] = values
+
+
+def _encode_transform(transform) -> dict:
+    if transform is paramz.transformations.__fixed__:
+        return {"transform": "fixed"}
+    if type(transform) is paramz.transformations.Logistic:
+        return {"transform": "Logistic", "lower": transform.lower, "upper": transform.upper}
+    if type(transform).__name__ in _TRANSFORMS and type(transform) is _TRANSFORMS[type(transform).__name__]:
+        return {"transform": type(transform).__name__}
+    raise ValueError(f"parameter transformation {transform} cannot be saved in the file format")
+
+
+def _decode_transform(meta: dict):
+    """The paramz transformation of ``meta``, None for a fixed parameter."""
+    name = _field(meta, "transform", str)
+    if name == "fixed":
+        return None
+    if name == "Logistic":
+        return paramz.transformations.Logistic(
+            _field(meta, "lower", (int, float)), _field(meta, "upper", (int, float))
+        )
+    if name not in _TRANSFORMS:
+        raise ValueError(f"unknown parameter transformation {name!r}")
+    return _TRANSFORMS[name]()
+
+
+# ---------------------------------------------------------------------------------------- OSGPR
+
+
+def _encode_osgpr(model: OSGPR, writer: _Writer, name: str = "osgpr") -> dict:
+    meta = {
+        "name": model.name,
+        "kernel": _encode_gpy(model.kern, writer, f"{name}.kernel"),
+        "likelihood": _encode_gpy(model.likelihood, writer, f"{name}.likelihood"),
+        "model": _encode_parameters(model, writer, name),
+        "X": writer.add(f"{name}.X", model.X),
+        "Y": writer.add(f"{name}.Y", model.Y),
+        "Z": writer.add(f"{name}.Z", model.Z.values),
+        "prior": None,
+    }
+    if model.prior is not None:
+        meta["prior"] = {
+            key: writer.add(f"{name}.prior.{key}", getattr(model.prior, key))
+            for key in ("Z", "Kaa", "Delta", "eta")
+        }
+    return meta
+
+
+def _decode_osgpr(meta: dict, reader: _Reader) -> OSGPR:
+    prior = meta.get("prior")
+    if prior is not None:
+        prior = StreamingPrior(
+            **{key: reader.array(_field(prior, key, str), ndim=2) for key in ("Z", "Kaa", "Delta", "eta")}
+        )
+    model = OSGPR(
+        np.array(reader.array(_field(meta, "X", str), ndim=2)),
+        np.array(reader.array(_field(meta, "Y", str), ndim=2)),
+        _decode_gpy(_field(meta, "kernel", dict), reader, GPy.kern.Kern),
+        reader.array(_field(meta, "Z", str), ndim=2),
+        prior=prior,
+        likelihood=_decode_gpy(_field(meta, "likelihood", dict), reader, GPy.likelihoods.Likelihood),
+        name=_field(meta, "name", str),
+    )
+    _decode_parameters(model, _field(meta, "model", dict), reader)
+    return model
+
+
+# ---------------------------------------------------------------------------------------- SolarGP
+
+
+def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
+    settings = {
+        name: _encode_value(getattr(model, name), writer, f"settings.{name}")
+        for name in _settings_of(SolarGP)
+    }
+    state = None
+    if model._state is not None:
+        state = {
+            field.name: _encode_value(getattr(model._state, field.name), writer, f"state.{field.name}")
+            for field in dataclasses.fields(_State)
+        }
+    return {"settings": settings, "state": state}
+
+
+def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
+    settings = _field(meta, "settings", dict)
+    expected = _settings_of(SolarGP)
+    unknown = sorted(set(settings) - set(expected))
+    if unknown:
+        raise ValueError(f"unknown setting(s) {unknown}; SolarGP takes {expected}")
+    model = SolarGP(**{name: _decode_value(value, reader) for name, value in settings.items()})
+    state = meta.get("state")
+    if state is None:
+        return model
+    names = [field.name for field in dataclasses.fields(_State)]
+    if not isinstance(state, dict) or set(state) != set(names):
+        raise ValueError(f"the state must hold exactly the fields {names}")
+    fields = {name: _decode_value(state[name], reader) for name in names}
+    _check_solar_state(fields)
+    model._state = _State(**fields)
+    return model
+
+
+def _settings_of(cls: type) -> list[str]:
+    """The keyword arguments of ``cls`` (every one kept as an attribute of the same name)."""
+    return [name for name in inspect.signature(cls).parameters]
+
+
+def _check_solar_state(fields: dict) -> None:
+    """The consistency a saved state must have: one centre per local model, dimensions that agree."""
+    local, partition, base = fields.get("local"), fields.get("partition"), fields.get("base")
+    if isinstance(local, tuple) and isinstance(partition, Partition) and isinstance(base, OSGPR):
+        if len(local) != partition.num_models or not local:
+            raise ValueError(f"{len(local)} local models but {partition.num_models} centres")
+        for model in (base, *local):
+            if (model.input_dim, model.output_dim) != (partition.input_dim, base.output_dim):
+                raise ValueError("the models' input and output dimensions do not agree")
+
+
+def _encode_value(value, writer: _Writer, name: str) -> dict:
+    """One setting or state field, tagged with its type so that loading rebuilds it without guessing."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return {"type": "json", "value": value}
+    if isinstance(value, np.integer | np.floating):
+        return {"type": "json", "value": value.item()}
+    if isinstance(value, OSGPR):
+        return {"type": "OSGPR", "value": _encode_osgpr(value, writer, name)}
+    if isinstance(value, tuple) and all(isinstance(item, OSGPR) for item in value):
+        return {
+            "type": "OSGPR tuple",
+            "value": [_encode_osgpr(m, writer, f"{name}.{k}") for k, m in enumerate(value)],
+        }
+    if isinstance(value, Partition):
+        return {
+            "type": "Partition",
+            "centers": writer.add(f"{name}.centers", value.centers),
+            "counts": writer.add(f"{name}.counts", value.counts, dtype=np.int64),
+        }
+    if isinstance(value, np.random.Generator):
+        state = value.bit_generator.state
+        if state["bit_generator"] not in _BIT_GENERATORS:
+            raise ValueError(f"{name}: a {state['bit_generator']} generator cannot be saved")
+        return {"type": "Generator", "state": state}
+    if isinstance(value, np.ndarray):
+        return {"type": "array", "value": writer.add(name, value, dtype=value.dtype)}
+    if isinstance(value, GPy.kern.Kern):
+        return {"type": "kernel", "value": _encode_gpy(value, writer, name)}
+    raise ValueError(f"{name}: a {type(value).__name__} cannot be saved in the file format")
+
+
+def _decode_value(meta: dict, reader: _Reader):
+    kind = _field(meta, "type", str)
+    if kind == "json":
+        value = meta.get("value")
+        if not (value is None or isinstance(value, (bool, int, float, str))):
+            raise ValueError(f"a plain value must be a number, a string or null, got {value!r}")
+        return value
+    if kind == "OSGPR":
+        return _decode_osgpr(_field(meta, "value", dict), reader)
+    if kind == "OSGPR tuple":
+        return tuple(_decode_osgpr(item, reader) for item in _field(meta, "value", list))
+    if kind == "Partition":
+        return Partition(
+            reader.array(_field(meta, "centers", str), 2), reader.array(_field(meta, "counts", str), 1)
+        )
+    if kind == "Generator":
+        state = _field(meta, "state", dict)
+        name = state.get("bit_generator")
+        if name not in _BIT_GENERATORS:
+            raise ValueError(f"bit generator {name!r} is not among {_BIT_GENERATORS}")
+        bit_generator = getattr(np.random, name)()
+        bit_generator.state = state
+        return np.random.Generator(bit_generator)
+    if kind == "array":
+        return np.array(reader.array(_field(meta, "value", str)))
+    if kind == "kernel":
+        return _decode_gpy(_field(meta, "value", dict), reader, GPy.kern.Kern)
+    raise ValueError(f"unknown value type {kind!r}")
+
+
+# ---------------------------------------------------------------------------------------- PredictorSnapshot
+
+
+def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
+    meta = {}
+    for name, value in snapshot.__getstate__().items():
+        if isinstance(value, tuple):  # the GPy kernels of a snapshot that is not numpy-only
+            meta[name] = [_encode_gpy(kern, writer, f"snapshot{name}.{k}") for k, kern in enumerate(value)]
+        elif isinstance(value, np.ndarray):
+            meta[name] = writer.add(
+                f"snapshot{name}", value, dtype=np.int64 if value.dtype.kind in "iu" else float
+            )
+        else:
+            meta[name] = _encode_value(value, writer, f"snapshot{name}")
+    return meta
+
+
+def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
+    """Rebuild the snapshot through its constructor, which validates every array."""
+    if set(meta) != set(SNAPSHOT_STATE):
+        raise ValueError(f"a snapshot must hold exactly {list(SNAPSHOT_STATE)}")
+
+    def array(name, ndim):
+        return reader.array(_field(meta, name, str), ndim)
+
+    sizes = array("_num_inducing", 1)
+    Z, vectors, inverses = array("_Z", 3), array("_woodbury_vector", 3), array("_woodbury_inv", 3)
+    if not (sizes.shape[0] == Z.shape[0] and np.all((sizes >= 1) & (sizes <= Z.shape[1]))):
+        raise ValueError(f"_num_inducing {sizes.tolist()} does not fit _Z of shape {Z.shape}")
+    centers = array("_centers", 2)
+    if isinstance(meta["_kernels"], list):
+        kernels = [_decode_gpy(item, reader, GPy.kern.Kern) for item in meta["_kernels"]]
+    elif _decode_value(meta["_kernels"], reader) is None:
+        variance, lengthscale = array("_kern_variance", 1), array("_lengthscale", 2)
+        kernels = [
+            GPy.kern.RBF(centers.shape[1], variance=scale, lengthscale=lengths, ARD=True)
+            for scale, lengths in zip(variance, lengthscale)
+        ]
+    else:
+        raise ValueError("_kernels must be a list of GPy kernels or null")
+    return PredictorSnapshot(
+        centers,
+        array("_W", 1),
+        Z=[z[:m] for z, m in zip(Z, sizes)],
+        woodbury_vector=[v[:m] for v, m in zip(vectors, sizes)],
+        woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
+        noise_variance=array("_noise_variance", 1),
+        kernels=kernels,
+        weighting=_decode_value(_field(meta, "_weighting", dict), reader),
+        top_k=_decode_value(_field(meta, "_top_k", dict), reader),
+    )
+
+
+_ENCODERS = {
+    "OSGPR": lambda model, writer: _encode_osgpr(model, writer),
+    "SolarGP": _encode_solar,
+    "PredictorSnapshot": _encode_snapshot,
+}
+_DECODERS = {"OSGPR": _decode_osgpr, "SolarGP": _decode_solar, "PredictorSnapshot": _decode_snapshot}
