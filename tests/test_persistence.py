@@ -1,0 +1,405 @@
+"""solar_gp.persistence: save/load round trips, refused damaged files, and the copies the saved state relies on.
+
+A file must give back a model that predicts bit for bit as the saved one and updates to the same model;
+everything a model keeps must be its own copy, or what a file (or a pickle) holds depends on what the
+caller did with its buffers afterwards.
+"""
+
+import dataclasses
+import inspect
+import io
+import json
+import pickle
+
+import GPy
+import numpy as np
+import paramz
+import pytest
+
+from solar_gp import OSGPR, PredictorSnapshot, SolarGP, StreamingPrior, baselines, persistence
+from solar_gp.local.snapshot import _STATE as SNAPSHOT_STATE
+from solar_gp.local.solar import _State
+
+
+def pairs(rng, n, d=2):
+    X = rng.uniform(-2.0, 2.0, size=(n, d))
+    return X, np.column_stack([np.sin(X[:, 0]), np.cos(X[:, -1])])
+
+
+KERNELS = {
+    "default RBF": lambda: None,
+    "RBF": lambda: GPy.kern.RBF(2),
+    "Matern52 ARD": lambda: GPy.kern.Matern52(2, ARD=True),
+    "RBF + White (sum)": lambda: GPy.kern.RBF(2, ARD=True) + GPy.kern.White(2, variance=1e-3),
+}
+
+
+def trained_solar(kernel=None, seed=0):
+    rng = np.random.default_rng(seed)
+    model = SolarGP(8, 0.7, kernel=kernel, max_iters=5, seed=seed)
+    model.initialize(*pairs(rng, 20))
+    for _ in range(2):
+        model.update(*pairs(rng, 12))
+    return model
+
+
+def round_trip(obj, cls=None):
+    buffer = io.BytesIO()
+    obj.save(buffer)
+    buffer.seek(0)
+    return (cls or type(obj)).load(buffer)
+
+
+def assert_same_prediction(a, b, X):
+    for got, want in zip(b.predict(X), a.predict(X)):
+        np.testing.assert_array_equal(got, want)
+
+
+def same(a, b) -> bool:
+    """Whether two settings or state fields hold the same thing (models: same data, parameters, prior)."""
+    if isinstance(a, OSGPR):
+        return (
+            isinstance(b, OSGPR)
+            and a.name == b.name
+            and np.array_equal(a.X, b.X)
+            and np.array_equal(a.Y, b.Y)
+            and np.array_equal(a.param_array, b.param_array)
+            and constraints_of(a) == constraints_of(b)
+            and (a.prior is None) == (b.prior is None)
+            and (
+                a.prior is None
+                or all(same(getattr(a.prior, k), getattr(b.prior, k)) for k in "Z Kaa Delta eta".split())
+            )
+        )
+    if isinstance(a, tuple):
+        return isinstance(b, tuple) and len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b)
+    if isinstance(a, np.random.Generator):
+        return a.bit_generator.state == b.bit_generator.state
+    if isinstance(a, GPy.kern.Kern):
+        return a.to_dict() == b.to_dict() and np.array_equal(a.param_array, b.param_array)
+    if dataclasses.is_dataclass(a):  # Partition
+        return type(a) is type(b) and all(
+            same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a)
+        )
+    return type(a) is type(b) and a == b
+
+
+def constraints_of(obj):
+    return [(p.name, str(t), i.tolist()) for p in obj.flattened_parameters for t, i in p.constraints.items()]
+
+
+# ---------------------------------------------------------------------------------------- round trips
+
+
+@pytest.mark.parametrize("kernel", list(KERNELS), ids=list(KERNELS))
+def test_solar_round_trip_predicts_and_updates_bit_for_bit(kernel):
+    model = trained_solar(KERNELS[kernel]())
+    loaded = round_trip(model)
+    X = np.random.default_rng(5).uniform(-2, 2, size=(9, 2))
+    assert_same_prediction(model, loaded, X)
+    assert_same_prediction(model.snapshot(), loaded.snapshot(), X)
+    batch = pairs(np.random.default_rng(6), 15)
+    model.update(*batch)
+    loaded.update(*batch)
+    assert loaded.num_models == model.num_models
+    assert_same_prediction(model, loaded, X)
+
+
+def test_every_setting_and_state_field_survives_the_round_trip():
+    """Fails, naming it, when SolarGP's constructor or _State gains a field the format does not keep."""
+    model = trained_solar(GPy.kern.RBF(2, ARD=True), seed=3)
+    loaded = round_trip(model)
+    for name in inspect.signature(SolarGP).parameters:
+        assert same(getattr(model, name), getattr(loaded, name)), f"setting {name!r} changed in the file"
+    for field in dataclasses.fields(_State):
+        assert same(getattr(model._state, field.name), getattr(loaded._state, field.name)), (
+            f"state field {field.name!r} changed in the file"
+        )
+
+
+def test_uninitialised_solar_keeps_its_settings():
+    model = SolarGP(5, 0.9, weighting="nearest", max_models=3, on_cap="drop", seed=7)
+    loaded = round_trip(model)
+    assert not loaded.is_initialized
+    assert {n: getattr(loaded, n) for n in inspect.signature(SolarGP).parameters} == {
+        n: getattr(model, n) for n in inspect.signature(SolarGP).parameters
+    }
+
+
+def test_osgpr_round_trip_keeps_constraints_prior_and_values(tmp_path):
+    rng = np.random.default_rng(1)
+    X, Y = pairs(rng, 25)
+    first = OSGPR(X, Y, GPy.kern.RBF(2, ARD=True), X[:6], likelihood=GPy.likelihoods.Gaussian(variance=0.1))
+    first.likelihood.variance.constrain_bounded(1e-6, 10.0, warning=False)
+    first.kern.lengthscale[[1]].fix(warning=False)
+    first.optimize(max_iters=10)
+    second = first.update(*pairs(rng, 10))
+    second.optimize(max_iters=10)
+    X_test = rng.uniform(-2, 2, size=(6, 2))
+    for model in (first, second):
+        path = tmp_path / f"{model.name}_{model.num_old_inducing}.npz"
+        model.save(path)
+        loaded = OSGPR.load(path)
+        assert same(model, loaded)
+        assert constraints_of(loaded) == constraints_of(model)
+        assert loaded.log_likelihood() == model.log_likelihood()
+        assert_same_prediction(model, loaded, X_test)
+        batch = pairs(np.random.default_rng(2), 8)
+        a, b = model.update(*batch), loaded.update(*batch)
+        a.optimize(max_iters=5)
+        b.optimize(max_iters=5)
+        np.testing.assert_array_equal(a.param_array, b.param_array)
+    assert not list(tmp_path.glob("*.partial")), "a path is written atomically"
+
+
+@pytest.mark.parametrize(
+    "kernel", [None, GPy.kern.Matern32(2, ARD=True)], ids=["RBF (numpy only)", "Matern32"]
+)
+def test_snapshot_round_trip_predicts_bit_for_bit(kernel, tmp_path):
+    snapshot = trained_solar(kernel).snapshot()
+    snapshot.save(tmp_path / "snapshot.npz")
+    loaded = PredictorSnapshot.load(tmp_path / "snapshot.npz")
+    assert loaded.numpy_only == snapshot.numpy_only == (kernel is None)
+    for name in SNAPSHOT_STATE:
+        assert same(getattr(snapshot, name), getattr(loaded, name)) or name == "_kernels", name
+    X = np.random.default_rng(4).uniform(-2, 2, size=(11, 2))
+    assert_same_prediction(snapshot, loaded, X)
+    assert_same_prediction(snapshot, loaded, X[:1])
+    assert loaded.weighting == snapshot.weighting and loaded.top_k == snapshot.top_k
+
+
+def test_snapshot_travels_as_bytes():
+    snapshot = trained_solar().snapshot()
+    buffer = io.BytesIO()
+    snapshot.save(buffer)
+    loaded = PredictorSnapshot.load(io.BytesIO(buffer.getvalue()))
+    assert_same_prediction(snapshot, loaded, np.zeros((1, 2)))
+
+
+def test_pickle_keeps_working():
+    """Unpickling rebuilds GPy's posterior on a multi-threaded BLAS: equal to rounding, not bit for bit."""
+    model = trained_solar()
+    loaded = pickle.loads(pickle.dumps(model))
+    X = np.random.default_rng(0).uniform(-2, 2, size=(5, 2))
+    for got, want in zip(loaded.predict(X), model.predict(X)):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_a_file_of_another_kind_is_refused(tmp_path):
+    model = trained_solar()
+    model.save(tmp_path / "solar.npz")
+    with pytest.raises(ValueError, match=r"solar\.npz: the file holds 'SolarGP', not 'OSGPR'"):
+        OSGPR.load(tmp_path / "solar.npz")
+    with pytest.raises(ValueError, match="cannot save or load"):
+        persistence.save(object(), tmp_path / "x.npz")
+
+
+def test_unsupported_content_is_refused_when_saving(tmp_path):
+    model = trained_solar()
+    model.base_model.kern.variance.set_prior(GPy.priors.Gamma(1.0, 1.0), warning=False)
+    with pytest.raises(ValueError, match="priors cannot be saved"):
+        model.save(tmp_path / "prior.npz")
+    assert not list(tmp_path.iterdir()), "nothing is written"
+
+
+# ---------------------------------------------------------------------------------------- damaged files
+
+
+@pytest.fixture(scope="module")
+def saved():
+    buffer = io.BytesIO()
+    trained_solar().save(buffer)
+    return buffer.getvalue()
+
+
+def rewritten(data: bytes, change) -> bytes:
+    """The file ``data`` with its entries changed by ``change(metadata, arrays)`` and written again."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    metadata = json.loads(str(arrays.pop("metadata")))
+    change(metadata, arrays)
+    out = io.BytesIO()
+    np.savez(out, metadata=np.array(json.dumps(metadata)), **arrays)
+    return out.getvalue()
+
+
+def set_kernel_class(metadata, arrays, name):
+    metadata["SolarGP"]["state"]["base"]["value"]["kernel"]["gpy"]["class"] = name
+
+
+def tamper_array(metadata, arrays):
+    name = metadata["SolarGP"]["state"]["base"]["value"]["X"]
+    arrays[name] = arrays[name] + 1e-9
+
+
+DAMAGES = {
+    "truncated": (lambda data: data[: len(data) // 2], "truncated or corrupted"),
+    "empty": (lambda data: b"", "not a solar_gp model file|truncated or corrupted"),
+    "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
+    "wrong version": (
+        lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
+        "format version 99; this package .* reads version 1",
+    ),
+    "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
+    "missing array": (
+        lambda data: rewritten(data, lambda m, a: a.pop(next(iter(a)))),
+        "arrays do not match the metadata",
+    ),
+    "tampered setting": (
+        lambda data: rewritten(data, lambda m, a: m["SolarGP"]["settings"]["w_gen"].update(value=2.0)),
+        "w_gen must be in",
+    ),
+    "kernel class not allowed": (
+        lambda data: rewritten(data, lambda m, a: set_kernel_class(m, a, "GPy.util.linalg.jitchol")),
+        "GPy class 'GPy.util.linalg.jitchol' is not among the classes",
+    ),
+    "not this format": (
+        lambda data: rewritten(data, lambda m, a: m.update(format="other")),
+        "not a solar_gp",
+    ),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGES), ids=list(DAMAGES))
+def test_damaged_files_are_refused_naming_the_file(saved, tmp_path, damage):
+    spoil, message = DAMAGES[damage]
+    path = tmp_path / "model.npz"
+    path.write_bytes(spoil(saved))
+    with pytest.raises(ValueError, match=message) as error:
+        SolarGP.load(path)
+    assert str(path) in str(error.value)
+
+
+def test_loading_never_runs_code_from_the_file(saved, tmp_path):
+    marker = tmp_path / "ran"
+    code = f"__import__('pathlib').Path({str(marker)!r}).touch()"
+    evil = tmp_path / "evil.npz"
+    evil.write_bytes(rewritten(saved, lambda m, a: set_kernel_class(m, a, code)))
+    with pytest.raises(ValueError, match="is not among the classes a file may hold"):
+        SolarGP.load(evil)
+
+    class Payload:
+        def __reduce__(self):
+            return (marker.touch, ())
+
+    pickled = tmp_path / "pickled.npz"
+    pickled.write_bytes(pickle.dumps(Payload()))
+    with pytest.raises(ValueError, match="pickled.npz: not a solar_gp model file"):
+        SolarGP.load(pickled)
+    in_npz = tmp_path / "object_array.npz"
+    np.savez(in_npz, metadata=np.array([Payload()], dtype=object))
+    with pytest.raises(ValueError, match="object_array.npz"):
+        SolarGP.load(in_npz)
+    assert not marker.exists()
+
+
+def test_a_bytes_object_is_named_in_the_error():
+    with pytest.raises(ValueError, match="<BytesIO>: truncated or corrupted|<BytesIO>: not a solar_gp"):
+        SolarGP.load(io.BytesIO(b"PK\x03\x04 not really a zip"))
+
+
+def test_constraint_transforms_are_read_from_a_closed_list(saved, tmp_path):
+    def bad_transform(metadata, arrays):
+        base = metadata["SolarGP"]["state"]["base"]["value"]
+        base["model"]["constraints"][0]["transform"] = "os.system"
+
+    path = tmp_path / "transform.npz"
+    path.write_bytes(rewritten(saved, bad_transform))
+    with pytest.raises(ValueError, match="unknown parameter transformation 'os.system'"):
+        SolarGP.load(path)
+    assert paramz.transformations.Logexp.__name__ in persistence._TRANSFORMS
+
+
+# ---------------------------------------------------------------------------------------- copies at the boundary
+
+
+def test_solar_keeps_no_view_of_the_callers_buffers():
+    """The issue's case: the caller reuses its buffers after update; a pickle must not change with them."""
+    rng = np.random.default_rng(8)
+    X0, Y0 = pairs(rng, 20)
+    batches = [pairs(rng, 10) for _ in range(2)]
+    clean = SolarGP(8, 0.7, max_iters=5, seed=0)
+    reused = SolarGP(8, 0.7, max_iters=5, seed=0)
+    clean.initialize(X0.copy(), Y0.copy())
+    buffer_X, buffer_Y = X0.copy(), Y0.copy()
+    reused.initialize(buffer_X, buffer_Y)
+    clean.update(*(a.copy() for a in batches[0]))
+    buffer_X, buffer_Y = batches[0][0].copy(), batches[0][1].copy()
+    reused.update(buffer_X, buffer_Y)
+    buffer_X[:] = 10.0 * rng.normal(size=buffer_X.shape)  # the caller reuses its buffers
+    buffer_Y[:] = rng.normal(size=buffer_Y.shape)
+    saved, pickled = round_trip(reused), pickle.loads(pickle.dumps(reused))
+    for model in (clean, reused, saved, pickled):
+        model.update(*batches[1])
+    X = rng.uniform(-2, 2, size=(5, 2))
+    assert_same_prediction(clean, reused, X)
+    assert_same_prediction(clean, saved, X)
+    for got, want in zip(pickled.predict(X), clean.predict(X)):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_osgpr_and_streaming_prior_copy_their_arrays():
+    rng = np.random.default_rng(9)
+    X, Y = pairs(rng, 15)
+    Z = X[:5].copy()
+    model = OSGPR(X, Y, GPy.kern.RBF(2), Z)
+    kept = [model.X.copy(), model.Y.copy(), model.Z.values.copy()]
+    for array in (X, Y, Z):
+        array[:] = 7.0
+    for before, now in zip(kept, (model.X, model.Y, model.Z.values)):
+        np.testing.assert_array_equal(now, before)
+    prior = model.streaming_prior()
+    arrays = {name: np.array(getattr(prior, name)) for name in ("Z", "Kaa", "Delta", "eta")}
+    copy = StreamingPrior(**arrays)
+    for name, array in arrays.items():
+        array[...] = 3.0
+        assert not np.array_equal(getattr(copy, name), array), name
+
+
+def test_snapshot_copies_its_arrays():
+    model = trained_solar()
+    rng = np.random.default_rng(10)
+    arrays = {
+        "centers": np.array(model.centers),
+        "W": np.array(model.W),
+        "Z": [np.array(m.Z.values) for m in model.local_models],
+        "woodbury_vector": [np.array(m.posterior.woodbury_vector) for m in model.local_models],
+        "woodbury_inv": [np.array(m.posterior.woodbury_inv) for m in model.local_models],
+        "noise_variance": np.array([m.likelihood.variance.item() for m in model.local_models]),
+    }
+    snapshot = PredictorSnapshot(
+        **arrays, kernels=[m.kern for m in model.local_models], weighting="precision"
+    )
+    X = rng.uniform(-2, 2, size=(4, 2))
+    before = snapshot.predict(X)
+    for value in arrays.values():
+        for array in value if isinstance(value, list) else [value]:
+            array[...] = 0.5
+    for got, want in zip(snapshot.predict(X), before):
+        np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: baselines.StreamingSparseGP(num_inducing=6, max_iters=5, seed=0),
+        lambda: baselines.BatchSGPR(num_inducing=6, max_iters=5, seed=0),
+        lambda: baselines.ExactGP(max_iters=5),
+        lambda: baselines.LocalGPR(w_gen=0.5, max_iters=5),
+    ],
+    ids=["StreamingSparseGP", "BatchSGPR", "ExactGP", "LocalGPR"],
+)
+def test_baselines_keep_no_view_of_the_callers_buffers(make):
+    rng = np.random.default_rng(11)
+    (X0, Y0), (X1, Y1) = pairs(rng, 15), pairs(rng, 8)
+    clean, reused = make(), make()
+    clean.initialize(X0.copy(), Y0.copy())
+    clean.update(X1.copy(), Y1.copy())
+    buffers = [X0.copy(), Y0.copy(), X1.copy(), Y1.copy()]
+    reused.initialize(buffers[0], buffers[1])
+    reused.update(buffers[2], buffers[3])
+    for array in buffers:
+        array[:] = 5.0
+    assert_same_prediction(clean, reused, rng.uniform(-2, 2, size=(5, 2)))
