@@ -1,4 +1,4 @@
-"""solar_gp.persistence: save/load round trips, refused damaged files, and the copies the saved state relies on.
+"""solar_gp.persistence: round trips, refused damaged files, and the copies the saved state relies on.
 
 A file must give back a model that predicts bit for bit as the saved one and updates to the same model;
 everything a model keeps must be its own copy, or what a file (or a pickle) holds depends on what the
@@ -312,7 +312,7 @@ def test_constraint_transforms_are_read_from_a_closed_list(saved, tmp_path):
     assert paramz.transformations.Logexp.__name__ in persistence._TRANSFORMS
 
 
-# ---------------------------------------------------------------------------------------- copies at the boundary
+# ------------------------------------------------------------------------------ copies at the boundary
 
 
 def test_solar_keeps_no_view_of_the_callers_buffers():
