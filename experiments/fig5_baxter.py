@@ -67,7 +67,7 @@ def main() -> None:
             + " ".join(f"{c:>14s}" for c in cells)
             + f" {row['num_models'][0]:6.1f}  {PAPER[name]}"
         )
-    first = [r for r in records if r["seed"] == case.seeds[0]]
+    first = [r for r in records if r.seed == case.seeds[0]]
     figure = plot_error_timeline(first, case.loop.rate_hz, args.out / "fig5_error.png")
     print(f"\nwrote {figure}")
 

@@ -139,7 +139,7 @@ def main() -> None:
         r
         for r in records
         for case in cases
-        if (r["case"], r["model"], r["seed"]) == (case.name, case.model.name, case.seeds[0])
+        if (r.case, r.model, r.seed) == (case.name, case.model.name, case.seeds[0])
     ]
     figure = plot_teleop_paths(first, args.out / "fig4_paths.png")
     print(f"\nwrote {figure}")

@@ -13,6 +13,7 @@ import numpy as np
 from .experiment import benchmarks
 from .experiment.config import load_config, parse_grid
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
+from .experiment.records import RunRecord
 from .experiment.runner import TeleopConfig, run_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
@@ -104,37 +105,34 @@ def _sweep(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store."""
     records = load_records(args.store)
-    seed = min(record["seed"] for record in records) if args.seed is None else args.seed
+    seed = min(record.seed for record in records) if args.seed is None else args.seed
 
-    def wanted(record: dict) -> bool:
-        own_model = all(
-            record["model_config"][key] == record["config"]["model"][key] for key in ("kind", "params")
-        )
+    def wanted(record: RunRecord) -> bool:
         return (
-            (own_model if args.model is None else record["model"] == args.model)
-            and record["seed"] == seed
-            and (args.cases is None or record["case"] in args.cases)
+            (record.is_own_model if args.model is None else record.model == args.model)
+            and record.seed == seed
+            and (args.cases is None or record.case in args.cases)
         )
 
     chosen = [record for record in records if wanted(record)]
     if not chosen:
-        available = sorted({(record["model"], record["seed"]) for record in records})
+        available = sorted({(record.model, record.seed) for record in records})
         model = "each case's own model" if args.model is None else f"model {args.model!r}"
         cases = f", cases {args.cases}" if args.cases else ""
         raise ValueError(
             f"no record of {model}, seed {seed}{cases} in {str(args.store)!r}; "
             f"it holds (model, seed) {available}"
         )
-    labels = {record["model"] for record in chosen}
+    labels = {record.model for record in chosen}
     label = labels.pop() if len(labels) == 1 else "own"
     out = args.out or Path(args.store) / f"{args.figure}_{label}_seed{seed}.png"
     if args.figure == "paths":
         figure = plot_teleop_paths(chosen, out)
     else:
-        rates = {record["config"]["loop"].get("rate_hz") for record in chosen}
+        rates = {record.config.loop.rate_hz for record in chosen}
         rate_hz = args.rate_hz or (rates.pop() if len(rates) == 1 else None)
         figure = plot_error_timeline(chosen, rate_hz, out)
-    print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record['case'] for record in chosen)})")
+    print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record.case for record in chosen)})")
     return 0
 
 

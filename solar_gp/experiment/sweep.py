@@ -1,19 +1,23 @@
 """Runs of many (case, model, seed) triples with a resumable result store, and their summary table.
 
-Each finished run is written as JSON (its resolved config and the loop's summary) under
-``out/<case>/<model>_seed<k>.json``; a run whose file exists with the same case and model config is
-not run again, so an interrupted reproduction resumes where it stopped, and a run whose config has
-changed since it was stored is run afresh. Runs execute in local processes (joblib) or, given a
-scheduler's address, on a Dask distributed cluster; either way the calling process writes every
-record as it arrives, so workers need no access to the store.
+Each finished run is written as a :class:`~.records.RunRecord` (JSON: its configs, the loop's summary
+and traces) under ``out/<case>/<model>_seed<k>.json``; a run whose record exists with the same case and
+model config is not run again, so an interrupted reproduction resumes where it stopped, and a run
+whose config has changed since it was stored is run afresh. A damaged record (not a valid record of
+that run) is named in a warning, moved aside to ``<name>.damaged`` and run again. Runs execute in
+local processes (joblib's loky workers, which exit when the sweep's process dies, even by SIGKILL) or,
+given a scheduler's address, on a Dask distributed cluster; either way the calling process writes
+every record as it arrives, so workers need no access to the store. See docs/results.md.
 """
 
 from __future__ import annotations
 
 import contextlib
 import itertools
-import json
 import logging
+import os
+import threading
+import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -23,10 +27,13 @@ import joblib
 import numpy as np
 from tqdm import tqdm
 
-from .config import to_mapping
+from .records import RunRecord, configs_json, record_path
 from .runner import ModelConfig, TeleopConfig, run_case
 
 logger = logging.getLogger(__name__)
+
+PARENT_POLL_SECONDS = 0.5
+"""How often a local worker checks that the sweep's process is still alive."""
 
 
 @dataclass(frozen=True)
@@ -38,41 +45,64 @@ class Run:
     seed: int
 
     def path(self, out: Path) -> Path:
-        """Where this run's result lives."""
-        return Path(out) / self.case.name / f"{self.model.name}_seed{self.seed}.json"
+        """Where this run's record lives."""
+        return Path(out) / record_path(self.case.name, self.model.name, self.seed)
 
-    def configs(self) -> dict:
-        """The case and model configs as stored in this run's record (JSON types)."""
-        return json.loads(
-            json.dumps({"config": to_mapping(self.case), "model_config": to_mapping(self.model)})
-        )
+    def stored_record(self, out: Path) -> RunRecord | None:
+        """This run's record in ``out`` if it was made with this run's case and model configs, else None.
 
-    def stored_record(self, out: Path) -> dict | None:
-        """This run's record in ``out`` if it was made with this run's case and model configs, else None."""
+        A damaged record is named in a warning and moved aside to ``<name>.damaged``.
+        """
         path = self.path(out)
         if not path.exists():
             return None
-        record = json.loads(path.read_text())
-        stored = {key: record.get(key) for key in ("config", "model_config")}
-        if stored != self.configs():
+        try:
+            record = RunRecord.read(path)
+        except ValueError as err:
+            aside = path.with_name(path.name + ".damaged")
+            path.replace(aside)
+            logger.warning("damaged run record: %s; moved to %s and run again", err, aside.name)
+            return None
+        if record.configs() != configs_json(self.case, self.model):
             logger.info("%s was stored with another config: running it again", path)
             return None
         return record
 
 
-def load_records(out: Path) -> list[dict]:
+def load_records(out: Path) -> list[RunRecord]:
     """Every record stored in the result store ``out`` (``<case>/<model>_seed<k>.json``), sorted by
-    (case, model, seed).
+    (case, model, seed); a damaged record is named in a warning and skipped.
 
-    :raises ValueError: when ``out`` is not a directory or holds no record.
+    :raises ValueError: when ``out`` is not a directory or holds no valid record.
     """
     out = Path(out)
     if not out.is_dir():
         raise ValueError(f"result store {str(out)!r} is not a directory")
-    records = [json.loads(path.read_text()) for path in sorted(out.glob("*/*.json"))]
+    records = []
+    for path in sorted(out.glob("*/*.json")):
+        try:
+            records.append(RunRecord.read(path))
+        except ValueError as err:
+            logger.warning("damaged run record: %s; skipped", err)
     if not records:
         raise ValueError(f"result store {str(out)!r} holds no record (<case>/<model>_seed<k>.json)")
-    return sorted(records, key=lambda record: (record["case"], record["model"], record["seed"]))
+    return sorted(records, key=lambda record: (record.case, record.model, record.seed))
+
+
+def check_distinct(runs: Sequence[Run]) -> None:
+    """Refuse runs that would share a record: two configs (or model labels) with the same name.
+
+    :raises ValueError: naming the shared case, model and seed.
+    """
+    seen = set()
+    for run in runs:
+        key = run.path(Path())
+        if key in seen:
+            raise ValueError(
+                f"two runs of case {run.case.name!r}, model {run.model.name!r}, seed {run.seed} would share "
+                f"the record {key}: give each case config its own name (and each model its own label)"
+            )
+        seen.add(key)
 
 
 def runs_of(cases: list[TeleopConfig], *, with_baselines: bool = True) -> list[Run]:
@@ -110,25 +140,9 @@ def grid_runs(
     return runs
 
 
-def execute(run: Run) -> dict:
-    """Run one triple; its record (summary, per-pass RMSE, per-step errors, the steps of updates and
-    update durations, the steps of new models, the frozen pass, inducing inputs, configs)."""
-    result = run_case(run.case, run.seed, run.model)
-    frozen = result.pass_index == result.pass_index.max()
-    return {
-        "case": run.case.name,
-        "model": run.model.name,
-        "seed": run.seed,
-        "summary": result.summary(),
-        "pass_rmse": result.pass_rmse.tolist(),
-        "errors": result.errors.tolist(),
-        "update_steps": result.update_steps.tolist(),
-        "update_seconds": result.update_seconds.tolist(),
-        "new_model_steps": result.new_model_steps.tolist(),
-        "last_pass": {"targets": result.targets[frozen].tolist(), "reached": result.reached[frozen].tolist()},
-        "inducing_inputs": [Z.tolist() for Z in result.inducing_inputs],
-        **run.configs(),
-    }
+def execute(run: Run) -> RunRecord:
+    """Run one triple; its record."""
+    return RunRecord.from_result(run.case, run.model, run.seed, run_case(run.case, run.seed, run.model))
 
 
 def execute_all(
@@ -139,14 +153,16 @@ def execute_all(
     force: bool = False,
     scheduler: str | None = None,
     progress: bool = False,
-) -> list[dict]:
+) -> list[RunRecord]:
     """Run what is not stored yet with its current config (everything with ``force``); all records.
 
     :param n_jobs: local processes (joblib); ignored with ``scheduler``.
     :param scheduler: address of a Dask distributed scheduler (``"tcp://host:8786"``) to run on its
         workers instead (needs the ``dask`` extra: ``pip install "solar_gp[dask]"``).
     :param progress: show a progress bar (tqdm, on a terminal only).
+    :raises ValueError: before anything runs, when two runs would share a record (:func:`check_distinct`).
     """
+    check_distinct(runs)
     records = {}  # path -> record
     todo = []
     for run in runs:
@@ -166,32 +182,44 @@ def execute_all(
     return [records[run.path(out)] for run in runs]
 
 
-def _indexed(index: int, run: Run) -> tuple[int, dict]:
+def _indexed(index: int, run: Run) -> tuple[int, RunRecord]:
     """``(index, execute(run))``: results arrive out of order."""
     return index, execute(run)
 
 
-def _store(run: Run, record: dict, out: Path) -> None:
+def _store(run: Run, record: RunRecord, out: Path) -> None:
     """Write ``record`` as the run's file, atomically (an interrupted write leaves no partial file)."""
-    path = run.path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(json.dumps(record, indent=2))
-    partial.replace(path)
+    record.write(run.path(out))
     logger.info(
         "%s / %s / seed %d: frozen RMSE %.4f m",
         run.case.name,
         run.model.name,
         run.seed,
-        record["summary"]["frozen_rmse"],
+        record.summary["frozen_rmse"],
     )
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Initializer of a local worker: exit as soon as the sweep's process (``parent_pid``) is gone.
+
+    A sweep killed by SIGKILL cannot shut its workers down; without this they would finish their run
+    and idle for minutes.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 @contextlib.contextmanager
 def _backend(scheduler: str | None) -> Iterator[None]:
-    """Local joblib processes, or joblib's Dask backend on the cluster of ``scheduler``."""
+    """Local joblib processes that exit with this one, or joblib's Dask backend on ``scheduler``'s cluster."""
     if scheduler is None:
-        yield
+        with joblib.parallel_config(backend="loky", initializer=_exit_with_parent, initargs=(os.getpid(),)):
+            yield
         return
     try:
         from distributed import Client
@@ -207,7 +235,7 @@ def _backend(scheduler: str | None) -> Iterator[None]:
         yield
 
 
-def summarize(records: list[dict]) -> dict:
+def summarize(records: list[RunRecord]) -> dict:
     """Mean and spread over seeds of each (case, model): {(case, model): {metric: (mean, std)}}.
 
     A metric is summarised where every record of the group has it (records stored by an older
@@ -215,7 +243,7 @@ def summarize(records: list[dict]) -> dict:
     """
     grouped: dict[tuple[str, str], list[dict]] = {}
     for record in records:
-        grouped.setdefault((record["case"], record["model"]), []).append(record["summary"])
+        grouped.setdefault((record.case, record.model), []).append(record.summary)
     table = {}
     for key, summaries in grouped.items():
         table[key] = {
