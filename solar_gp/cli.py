@@ -12,9 +12,10 @@ import numpy as np
 
 from .experiment import benchmarks
 from .experiment.config import load_config, parse_grid
+from .experiment.outputs import SeedRun, prepare_directory, write_run_outputs
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.records import RunRecord
-from .experiment.runner import TeleopConfig, run_case
+from .experiment.runner import TeleopConfig, train_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .local.mixture import WEIGHTING_RULES
@@ -23,15 +24,19 @@ DEFAULT_COMMAND = "run"
 
 
 def _run(args: argparse.Namespace) -> int:
-    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened."""
+    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened;
+    with ``--out DIR``, write the run's outputs there too."""
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     seeds = args.seeds or config.seeds[:1]
+    out = prepare_directory(args.out, force=args.force) if args.out is not None else None
+    runs = []
     print(
         f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
         f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}"
     )
     for seed in seeds:
-        result = run_case(config, seed)
+        result, model = train_case(config, seed)
+        runs.append(SeedRun(seed, result, model))
         summary = result.summary()
         passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
         print(
@@ -41,7 +46,15 @@ def _run(args: argparse.Namespace) -> int:
         )
     if config.paper.rmse is not None:
         print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
+    if out is not None:
+        _write_run_outputs(out, config, runs)
     return 0
+
+
+def _write_run_outputs(out: Path, config: TeleopConfig, runs: list[SeedRun]) -> None:
+    """``run --out``: the config, metrics, traces, trained models and plots of the run in ``out``."""
+    written = write_run_outputs(out, config, runs)
+    print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -219,6 +232,12 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="one teleoperation case (default: the built-in planar pentagon)")
     run.add_argument("--config", help="a case YAML, e.g. configs/table1/star.yaml")
     run.add_argument("--seeds", nargs="+", type=int, help="seeds (default: the config's first)")
+    run.add_argument(
+        "--out",
+        type=Path,
+        help="a directory for the resolved config, metrics, per-step traces, trained models and plots",
+    )
+    run.add_argument("--force", action="store_true", help="with --out: replace the outputs of an earlier run")
     run.set_defaults(run=_run)
     demo = commands.add_parser("demo", help="growing-sine demo: what SolarGP learns from a stream")
     defaults = GrowingSineConfig()

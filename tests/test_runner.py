@@ -1,12 +1,17 @@
-"""solar_gp.experiment.runner: every shipped config runs end to end, shrunk; the default job."""
+"""solar_gp.experiment.runner and .outputs: every shipped config runs end to end, shrunk; the default job;
+the outputs of ``run --out``."""
 
+import csv
+import json
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from solar_gp import SolarGP, cli
 from solar_gp.experiment.config import load_config
+from solar_gp.experiment.outputs import METRICS, SeedRun, prepare_directory, write_run_outputs
 from solar_gp.experiment.runner import (
     ModelConfig,
     TeleopConfig,
@@ -15,6 +20,7 @@ from solar_gp.experiment.runner import (
     build_waypoints,
     run_case,
     shrunk,
+    train_case,
 )
 
 CONFIGS = sorted((Path(__file__).resolve().parent.parent / "configs" / "table1").glob("*.yaml"))
@@ -110,3 +116,82 @@ def test_fig5_case_starts_at_the_neutral_hand_and_runs_in_parallel():
     assert summary["frozen_rmse"] < summary["first_pass_rmse"] and summary["frozen_rmse"] < 0.02, summary
     with pytest.raises(ValueError, match="use_snapshot must be true with loop.rate_hz"):
         run_case(replace(small, loop=replace(small.loop, use_snapshot=False)), seed=0)
+
+
+# ------------------------------------------------------------------------------ run outputs (run --out)
+
+
+@pytest.fixture(scope="module")
+def trained_tiny():
+    case = shrunk(TeleopConfig(), num_points=12, max_iters=10, num_train_passes=1)
+    return case, train_case(case, seed=0)
+
+
+def test_run_outputs_hold_config_metrics_traces_model_and_plots(trained_tiny, tmp_path):
+    case, (result, model) = trained_tiny
+    out = prepare_directory(tmp_path / "run")
+    written = write_run_outputs(out, case, [SeedRun(0, result, model)])
+    names = ["config.yaml", "metrics.json", "trace_seed0.csv", "model_seed0.npz", "paths.png", "timeline.png"]
+    assert sorted(path.name for path in out.iterdir()) == sorted(names)
+    assert sorted(written) == sorted(out.iterdir())
+    assert load_config(TeleopConfig, out / "config.yaml") == replace(case, seeds=(0,))
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert (metrics["case"], metrics["model"]) == (case.name, case.model.name)
+    (entry,) = metrics["seeds"]
+    assert entry["seed"] == 0 and entry["rmse_per_pass"] == result.pass_rmse.tolist()
+    summary = result.summary()
+    assert {name: entry[name] for name in METRICS} == {name: summary[name] for name in METRICS}
+
+    with (out / "trace_seed0.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == result.errors.size
+    np.testing.assert_array_equal([float(row["error"]) for row in rows], result.errors)
+    np.testing.assert_array_equal(
+        [[float(row["target_x"]), float(row["target_y"])] for row in rows], result.targets
+    )
+    np.testing.assert_array_equal(
+        [[float(row["reached_x"]), float(row["reached_y"])] for row in rows], result.reached
+    )
+    assert [int(row["pass"]) for row in rows] == result.pass_index.tolist()
+    assert [int(row["models"]) for row in rows] == result.num_models.tolist()
+    assert [i for i, row in enumerate(rows) if row["update"] == "1"] == result.update_steps.tolist()
+
+    loaded = SolarGP.load(out / entry["model_file"])
+    X = result.reached[:5]
+    for got, want in zip(loaded.predict(X), model.predict(X)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_run_out_refuses_a_non_empty_directory_without_force(trained_tiny, tmp_path, monkeypatch, capsys):
+    case, trained = trained_tiny
+    monkeypatch.setattr(cli, "train_case", lambda config, seed: trained)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "trace_seed5.csv").write_text("stale")
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["run", "--out", str(out)])
+    assert exit_info.value.code == 2
+    assert f"output directory {str(out)!r} is not empty" in capsys.readouterr().err
+    assert sorted(path.name for path in out.iterdir()) == ["notes.txt", "trace_seed5.csv"], "nothing written"
+    assert cli.main(["run", "--out", str(out), "--force"]) == 0
+    assert f"files to {out}" in capsys.readouterr().out
+    assert (out / "notes.txt").read_text() == "mine" and not (out / "trace_seed5.csv").exists()
+    assert (out / "model_seed0.npz").exists() and (out / "timeline.png").exists()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ValueError, match="is a file"):
+        prepare_directory(tmp_path / "file")
+
+
+def test_run_outputs_of_a_model_without_a_file_format(tmp_path, caplog):
+    case = shrunk(
+        replace(TeleopConfig(), model=ModelConfig("streaming_sgp", {"num_inducing": 8, "max_iters": 5})),
+        num_points=10,
+        num_train_passes=1,
+    )
+    result, model = train_case(case, seed=0)
+    written = write_run_outputs(prepare_directory(tmp_path), case, [SeedRun(0, result, model)])
+    assert "model_seed0.npz" not in {path.name for path in written}
+    assert json.loads((tmp_path / "metrics.json").read_text())["seeds"][0]["model_file"] is None
+    assert "cannot be saved" in caplog.text

@@ -151,6 +151,11 @@ def build_model(config: ModelConfig, seed: int):
 def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> TeleopResult:
     """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline); in the
     sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set."""
+    return train_case(config, seed, model)[0]
+
+
+def train_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> tuple[TeleopResult, Any]:
+    """:func:`run_case`, and the model it trained: ``(result, model)``."""
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     if q0.shape != (robot.num_joints,):
@@ -169,15 +174,15 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
         "lowpass_coefficient": loop.lowpass_coefficient,
     }
     if loop.rate_hz is None:
-        return run_teleop(
+        result = run_teleop(
             model, robot, waypoints, train_every=loop.train_every, use_snapshot=loop.use_snapshot, **options
         )
+        return result, model
     if not loop.use_snapshot:
         raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
-    result, _ = run_parallel_teleop(
+    return run_parallel_teleop(
         model, robot, waypoints, rate_hz=loop.rate_hz, min_batch=loop.train_every, **options
     )
-    return result
 
 
 def shrunk(config: TeleopConfig, *, num_points: int = 30, max_iters: int = 30, num_train_passes: int = 2):
