@@ -278,20 +278,23 @@ def _field(mapping: dict, key: str, kind: type | tuple[type, ...], source: str =
 # ---------------------------------------------------------------------------------------- GPy objects
 
 
-def _encode_gpy(obj, writer: _Writer, name: str) -> dict:
-    """A GPy kernel or likelihood: GPy's ``to_dict``, its constraints, its parameter values (an array)."""
+def _encode_gpy(obj, writer: _Writer | None, name: str = "") -> dict:
+    """A GPy kernel or likelihood: GPy's ``to_dict``, and (given a ``writer``) its constraints and its
+    parameter values (an array); a model's parts leave their parameters to the model's."""
     structure = obj.to_dict()
     _check_classes(structure)
-    return {"gpy": structure, **_encode_parameters(obj, writer, name)}
+    return {"gpy": structure, **(_encode_parameters(obj, writer, name) if writer is not None else {})}
 
 
-def _decode_gpy(meta: dict, reader: _Reader, base: type):
+def _decode_gpy(meta: dict, reader: _Reader | None, base: type):
+    """The GPy object of :func:`_encode_gpy`; its saved parameters set when a ``reader`` is given."""
     structure = _field(meta, "gpy", dict)
     _check_classes(structure)
     obj = base.from_dict(structure)
     if not isinstance(obj, base):
         raise ValueError(f"{structure.get('class')} is not a {base.__name__}")
-    _decode_parameters(obj, meta, reader)
+    if reader is not None:
+        _decode_parameters(obj, meta, reader)
     return obj
 
 
@@ -378,8 +381,8 @@ def _decode_transform(meta: dict):
 def _encode_osgpr(model: OSGPR, writer: _Writer, name: str = "osgpr") -> dict:
     meta = {
         "name": model.name,
-        "kernel": _encode_gpy(model.kern, writer, f"{name}.kernel"),
-        "likelihood": _encode_gpy(model.likelihood, writer, f"{name}.likelihood"),
+        "kernel": _encode_gpy(model.kern, None),
+        "likelihood": _encode_gpy(model.likelihood, None),
         "model": _encode_parameters(model, writer, name),
         "X": writer.add(f"{name}.X", model.X),
         "Y": writer.add(f"{name}.Y", model.Y),
@@ -403,10 +406,10 @@ def _decode_osgpr(meta: dict, reader: _Reader) -> OSGPR:
     model = OSGPR(
         np.array(reader.array(_field(meta, "X", str), ndim=2)),
         np.array(reader.array(_field(meta, "Y", str), ndim=2)),
-        _decode_gpy(_field(meta, "kernel", dict), reader, GPy.kern.Kern),
+        _decode_gpy(_field(meta, "kernel", dict), None, GPy.kern.Kern),
         reader.array(_field(meta, "Z", str), ndim=2),
         prior=prior,
-        likelihood=_decode_gpy(_field(meta, "likelihood", dict), reader, GPy.likelihoods.Likelihood),
+        likelihood=_decode_gpy(_field(meta, "likelihood", dict), None, GPy.likelihoods.Likelihood),
         name=_field(meta, "name", str),
     )
     _decode_parameters(model, _field(meta, "model", dict), reader)

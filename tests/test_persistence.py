@@ -87,7 +87,11 @@ def same(a, b) -> bool:
 
 
 def constraints_of(obj):
-    return [(p.name, str(t), i.tolist()) for p in obj.flattened_parameters for t, i in p.constraints.items()]
+    """Each parameter's constraints, as a set (paramz lists them in the order they were added)."""
+    return [
+        (p.name, sorted((str(t), i.tolist()) for t, i in p.constraints.items() if i.size))
+        for p in obj.flattened_parameters
+    ]
 
 
 # ---------------------------------------------------------------------------------------- round trips
