@@ -280,6 +280,53 @@ def test_predictions_come_from_a_snapshot_refreshed_after_each_update(use_snapsh
     np.testing.assert_allclose(result.joint_commands[6:], np.tile(Q0 + 0.02, (6, 1)))
 
 
+def test_sensor_noise_perturbs_the_recorded_pairs_not_the_tracking_error(arm):
+    """The pair learned is (FK(q) + N(0, s_x^2 I), q + N(0, s_q^2 I)), drawn from the loop's generator
+    after the initial jitter, position first; the errors stay ||x_t - FK(q_t)|| on the true pose."""
+    waypoints = pentagon_path(arm, 6)
+    position_noise, joint_noise_degrees = 0.002, 0.5
+    model = FakeModel([0.2, 0.8, 1.0])
+    result = run_teleop(
+        model,
+        arm,
+        waypoints,
+        q0=Q0,
+        num_init=7,
+        train_every=3,
+        num_train_passes=2,
+        position_noise=position_noise,
+        joint_noise_degrees=joint_noise_degrees,
+        rng=5,
+    )
+
+    expected = np.random.default_rng(5)
+    arm.jitter(Q0, 7, 3.0, expected)
+    x_noise, q_noise = [], []
+    for _ in range(12):
+        x_noise.append(position_noise * expected.standard_normal((1, 2)))
+        q_noise.append(np.deg2rad(joint_noise_degrees) * expected.standard_normal((1, 3)))
+    X = np.vstack([X for X, _ in model.learned])
+    Y = np.vstack([Y for _, Y in model.learned])
+    training = result.pass_index < 2
+    np.testing.assert_allclose(X, result.reached[training] + np.vstack(x_noise), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        Y, AngleEncoder(3).encode(result.joint_commands[training] + np.vstack(q_noise))
+    )
+    assert np.all(X != result.reached[training])
+    np.testing.assert_allclose(
+        result.errors, np.linalg.norm(result.targets - arm.fk(result.joint_commands), axis=1)
+    )
+
+
+def test_zero_sensor_noise_records_the_exact_pose(arm):
+    for noise in ({}, {"position_noise": 0.0, "joint_noise_degrees": 0.0}):
+        model = FakeModel([0.2, 0.8, 1.0])
+        result = run_teleop(model, arm, pentagon_path(arm, 5), q0=Q0, num_train_passes=1, rng=1, **noise)
+        X, Y = (np.vstack(arrays) for arrays in zip(*model.learned))
+        np.testing.assert_array_equal(X, result.reached[:5])
+        np.testing.assert_array_equal(Y, AngleEncoder(3).encode(result.joint_commands[:5]))
+
+
 def test_lowpass_filter_moves_joints_a_fraction_of_the_way(arm):
     target = np.array([0.5, 0.4, 1.3])
     coefficient = 0.2
@@ -360,6 +407,10 @@ BAD_OPTIONS = [
     ("lowpass_coefficient", {"lowpass_coefficient": 1.5}),
     ("lowpass_coefficient", {"lowpass_coefficient": True}),
     ("use_snapshot", {"use_snapshot": None}),
+    ("position_noise", {"position_noise": -0.001}),
+    ("position_noise", {"position_noise": np.nan}),
+    ("joint_noise_degrees", {"joint_noise_degrees": np.inf}),
+    ("joint_noise_degrees", {"joint_noise_degrees": "1"}),
     ("rng", {"rng": "seed"}),
     ("rng", {"rng": -1}),
 ]

@@ -8,6 +8,7 @@ import pytest
 
 from solar_gp.experiment.config import load_config
 from solar_gp.experiment.runner import (
+    LoopConfig,
     ModelConfig,
     TeleopConfig,
     build_model,
@@ -85,6 +86,17 @@ def test_q0_and_offset_must_fit_the_robot():
     case = TeleopConfig()
     with pytest.raises(ValueError, match="centre_offset must have 2 entries"):
         build_waypoints(replace(case.trajectory, centre_offset=(0.0, 0.0, 0.0)), np.zeros(2))
+
+
+def test_sensor_noise_must_be_finite_and_non_negative():
+    assert LoopConfig(position_noise=0.001, joint_noise_degrees=0.5).position_noise == 0.001
+    for name, value in (
+        ("position_noise", -0.1),
+        ("position_noise", float("nan")),
+        ("joint_noise_degrees", float("inf")),
+    ):
+        with pytest.raises(ValueError, match=f"loop.{name}"):
+            LoopConfig(**{name: value})
 
 
 def test_built_in_default_job_is_the_pentagon_case():

@@ -143,5 +143,9 @@ def test_parallel_teleop_rejects_bad_options():
         run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], rate_hz=0.0)
     with pytest.raises(ValueError, match="min_batch"):
         run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], min_batch=0)
+    with pytest.raises(ValueError, match="position_noise"):
+        run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], position_noise=-1.0)
+    with pytest.raises(ValueError, match="joint_noise_degrees"):
+        run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], joint_noise_degrees=np.nan)
     with pytest.raises(ValueError, match="initialised before its trainer starts"):
         Trainer(SolarGP(5, 0.8))

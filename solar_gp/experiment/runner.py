@@ -81,7 +81,9 @@ class LoopConfig:
 
     ``rate_hz`` None runs the sequential loop (an update every ``train_every`` steps); a rate runs
     :func:`solar_gp.teleop.run_parallel_teleop` at that command rate, its trainer learning at least
-    ``train_every`` pairs per update (``use_snapshot`` must then be True).
+    ``train_every`` pairs per update (``use_snapshot`` must then be True). ``position_noise`` [m] and
+    ``joint_noise_degrees`` [deg] are the standard deviations of the Gaussian sensor noise on the
+    recorded pairs (finite, >= 0).
     """
 
     num_init: int = 30
@@ -92,6 +94,15 @@ class LoopConfig:
     lowpass_coefficient: float | None = None
     use_snapshot: bool = True
     rate_hz: float | None = None
+    position_noise: float = 0.0
+    joint_noise_degrees: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("position_noise", "joint_noise_degrees"):
+            value = getattr(self, name)
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not number or not 0 <= value < float("inf"):
+                raise ValueError(f"loop.{name} must be finite and non-negative, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -167,6 +178,8 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
         "num_train_passes": loop.num_train_passes,
         "frozen_pass": loop.frozen_pass,
         "lowpass_coefficient": loop.lowpass_coefficient,
+        "position_noise": loop.position_noise,
+        "joint_noise_degrees": loop.joint_noise_degrees,
     }
     if loop.rate_hz is None:
         return run_teleop(

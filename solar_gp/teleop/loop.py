@@ -132,6 +132,8 @@ def run_teleop(
     frozen_pass: bool = True,
     lowpass_coefficient: float | None = None,
     use_snapshot: bool = True,
+    position_noise: float = 0.0,
+    joint_noise_degrees: float = 0.0,
     rng: np.random.Generator | int | None = None,
 ) -> TeleopResult:
     """Learn the inverse kinematics of ``robot`` online while it tracks ``waypoints``.
@@ -152,7 +154,12 @@ def run_teleop(
         ``q_cmd = q_prev + a (q_t - q_prev)``, in joint space from the previous command (q0 at first);
         None sends predictions unfiltered (as a = 1).
     :param use_snapshot: predict through ``model.snapshot()`` when the model has one.
-    :param rng: numpy Generator or seed for the initial jitter.
+    :param position_noise: standard deviation of the Gaussian noise on each recorded position
+        coordinate [m]: the pair learned is ``FK(q_t) + N(0, position_noise^2 I)``.
+    :param joint_noise_degrees: standard deviation of the Gaussian noise on each recorded joint angle
+        [deg]: the pair learned encodes ``q_t + N(0, joint_noise^2 I)``. The tracking error always uses
+        the true pose ``FK(q_t)``.
+    :param rng: numpy Generator or seed for the initial jitter, then the sensor noise.
     :returns: the run's :class:`TeleopResult`.
     """
     waypoints, q0 = _check_run(
@@ -165,12 +172,16 @@ def run_teleop(
         num_train_passes,
         frozen_pass,
         lowpass_coefficient,
+        position_noise,
+        joint_noise_degrees,
         rng,
     )
     as_count(train_every, "train_every", minimum=1)
     _check_flag(use_snapshot, "use_snapshot")
 
+    rng = np.random.default_rng(rng)
     encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
+    sense = _Sensor(robot, encoder, position_noise, joint_noise_degrees, rng)
 
     trainer = _Trainer(model, use_snapshot and hasattr(model, "snapshot"))
     num_passes = num_train_passes + int(frozen_pass)
@@ -188,7 +199,7 @@ def run_teleop(
             )
             joint_commands[step] = q_current
             if training:
-                trainer.record(robot.fk(q_current), encoder.encode(q_current[np.newaxis, :]))
+                trainer.record(*sense(q_current))
                 if trainer.num_recorded % train_every == 0:
                     trainer.update(step)
             num_models[step] = model.num_models
@@ -216,10 +227,12 @@ def run_teleop(
     return result
 
 
-def _initialize(model, robot: Arm, q0: np.ndarray, num_init: int, degrees: float, rng) -> AngleEncoder:
+def _initialize(
+    model, robot: Arm, q0: np.ndarray, num_init: int, degrees: float, rng: np.random.Generator
+) -> AngleEncoder:
     """Initialise ``model`` on ``num_init`` poses jittered about q0; the encoder of its outputs."""
     encoder = AngleEncoder(robot.num_joints)
-    q_init = robot.jitter(q0, num_init, degrees, np.random.default_rng(rng))
+    q_init = robot.jitter(q0, num_init, degrees, rng)
     model.initialize(robot.fk(q_init), encoder.encode(q_init))
     logger.info("initialised %s on %d jittered pairs about q0", type(model).__name__, num_init)
     return encoder
@@ -278,6 +291,30 @@ def _joint_command(
     if lowpass_coefficient is not None:
         q = q_previous + lowpass_coefficient * (q - q_previous)
     return robot.clip(q), seconds
+
+
+class _Sensor:
+    """What the loop records of a pose: the training pair, with optional Gaussian sensor noise.
+
+    :param position_noise: standard deviation of the noise on each position coordinate [m].
+    :param joint_noise_degrees: standard deviation of the noise on each joint angle [deg].
+    :param rng: the loop's generator; nothing is drawn when both deviations are zero.
+    """
+
+    def __init__(self, robot: Arm, encoder: AngleEncoder, position_noise, joint_noise_degrees, rng) -> None:
+        self.robot, self.encoder, self.rng = robot, encoder, rng
+        self.position_noise = float(position_noise)
+        self.joint_noise = float(np.deg2rad(joint_noise_degrees))
+
+    def __call__(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pair recorded at the true pose q: [n]: ``(x [1, d], encode(q) [1, R])``, both as sensed."""
+        x = self.robot.fk(q[np.newaxis, :])
+        if self.position_noise:
+            x = x + self.position_noise * self.rng.standard_normal(x.shape)
+        q = q[np.newaxis, :]
+        if self.joint_noise:
+            q = q + self.joint_noise * self.rng.standard_normal(q.shape)
+        return x, self.encoder.encode(q)
 
 
 class _Trainer:
@@ -383,6 +420,8 @@ def _check_run(
     num_train_passes,
     frozen_pass,
     lowpass_coefficient,
+    position_noise,
+    joint_noise_degrees,
     rng,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Check what every teleoperation loop takes, raising an error that names the first bad argument.
@@ -403,6 +442,9 @@ def _check_run(
         _is_real(lowpass_coefficient) and 0.0 < lowpass_coefficient <= 1.0
     ):
         raise ValueError(f"lowpass_coefficient must lie in (0, 1] or be None, got {lowpass_coefficient!r}")
+    for name, value in (("position_noise", position_noise), ("joint_noise_degrees", joint_noise_degrees)):
+        if not _is_real(value) or not 0 <= value < np.inf:
+            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
     if not (rng is None or is_seed or isinstance(rng, np.random.Generator)):
         raise ValueError(f"rng must be a numpy Generator, a non-negative integer seed or None, got {rng!r}")

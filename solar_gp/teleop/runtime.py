@@ -36,6 +36,7 @@ from .loop import (
     _is_real,
     _joint_command,
     _result,
+    _Sensor,
 )
 
 __all__ = ["Trainer", "TrainerError", "UpdateReport", "run_parallel_teleop"]
@@ -252,6 +253,8 @@ def run_parallel_teleop(
     num_train_passes: int = 3,
     frozen_pass: bool = True,
     lowpass_coefficient: float | None = None,
+    position_noise: float = 0.0,
+    joint_noise_degrees: float = 0.0,
     rng: np.random.Generator | int | None = None,
     start_method: str | None = None,
 ):
@@ -264,6 +267,10 @@ def run_parallel_teleop(
     :param model: an uninitialised streaming regressor (SolarGP or a baseline); see :class:`Trainer`.
     :param rate_hz: command rate [Hz].
     :param min_batch: the fewest pairs one update learns.
+    :param position_noise: sensor noise on the recorded positions [m]; see
+        :func:`~solar_gp.teleop.loop.run_teleop`.
+    :param joint_noise_degrees: sensor noise on the recorded joint angles [deg]; see
+        :func:`~solar_gp.teleop.loop.run_teleop`.
     :param start_method: see :class:`Trainer`.
     :returns: ``(result, model)``: a :class:`~solar_gp.teleop.loop.TeleopResult` whose update steps are
         the steps at which each update's snapshot was first used (the last training pass's final update
@@ -279,13 +286,17 @@ def run_parallel_teleop(
         num_train_passes,
         frozen_pass,
         lowpass_coefficient,
+        position_noise,
+        joint_noise_degrees,
         rng,
     )
     if not _is_real(rate_hz) or not 0 < rate_hz < np.inf:
         raise ValueError(f"rate_hz must be a positive finite number, got {rate_hz!r}")
     as_count(min_batch, "min_batch", minimum=1)
 
+    rng = np.random.default_rng(rng)
     encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
+    sense = _Sensor(robot, encoder, position_noise, joint_noise_degrees, rng)
     num_passes = num_train_passes + int(frozen_pass)
     num_steps = num_passes * waypoints.shape[0]
     joint_commands = np.empty((num_steps, robot.num_joints))
@@ -320,7 +331,7 @@ def run_parallel_teleop(
                     predictor, encoder, robot, x, q_current, lowpass_coefficient
                 )
                 joint_commands[step] = q_current
-                trainer.submit(robot.fk(q_current), encoder.encode(q_current[np.newaxis, :]))
+                trainer.submit(*sense(q_current))
                 num_models[step] = models_now
                 step += 1
                 time.sleep(max(0.0, start + step * period - time.perf_counter()))
