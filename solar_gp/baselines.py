@@ -112,12 +112,16 @@ class _StreamingRegressor:
         """R, the number of output columns (None before ``initialize``)."""
         return self._output_dim
 
-    def initialize(self, X, Y) -> None:
-        """Fit the first batch (re-initialising discards everything learned before).
+    def initialize(self, X, Y, *, reset: bool = False) -> None:
+        """Fit the first batch.
 
         :param X: [N, d] inputs.
         :param Y: [N, R] outputs.
+        :param reset: allow re-initialising a trained model, which discards everything it learned.
+        :raises ValueError: if the model is already initialised and ``reset`` is False.
         """
+        if self.is_initialized and not reset:
+            raise ValueError("the model is already initialised: pass reset=True to discard what it learned")
         X, Y = _as_pairs(X, Y)
         if self._kernel_template is not None and self._kernel_template.input_dim != X.shape[1]:
             raise ValueError(f"kernel has input_dim {self._kernel_template.input_dim}, X has {X.shape[1]}")

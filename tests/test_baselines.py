@@ -334,7 +334,7 @@ def test_kernel_template_is_copied_and_checked(name):
     model.initialize(*sine_stream(1, num_updates=0)[0])
     np.testing.assert_array_equal(kernel.param_array, [1.0, 0.7])
     with pytest.raises(ValueError, match="kernel"):
-        model.initialize(*sine_stream(2, num_updates=0)[0])
+        model.initialize(*sine_stream(2, num_updates=0)[0], reset=True)
 
 
 @pytest.mark.parametrize(
@@ -360,3 +360,18 @@ def test_bad_options_raise_value_error(make):
 def test_kernel_must_be_a_gpy_kernel():
     with pytest.raises(TypeError, match="kernel"):
         ExactGP(kernel="rbf")
+
+
+@pytest.mark.parametrize("name", sorted(BASELINES))
+def test_initialising_a_trained_model_again_needs_reset(name):
+    model = BASELINES[name]()
+    model.max_iters = 5
+    first, second = sine_stream(1, num_updates=1)
+    model.initialize(*first)
+    X_test = np.linspace(-1.0, 1.0, 5)[:, None]
+    before = model.predict(X_test)[0]
+    with pytest.raises(ValueError, match="already initialised.*reset=True"):
+        model.initialize(*second)
+    np.testing.assert_array_equal(model.predict(X_test)[0], before)
+    model.initialize(*second, reset=True)
+    assert model.is_initialized and not np.array_equal(model.predict(X_test)[0], before)

@@ -63,6 +63,18 @@ def test_near_pair_joins_and_far_pair_opens_a_model():
     np.testing.assert_allclose(solar.centers[1], far)
 
 
+def test_initialising_a_trained_model_again_needs_reset():
+    solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=25))
+    solar.update(*sine_batch(3.0, 4.0, n=10, seed=1))
+    assert solar.num_models == 2
+    with pytest.raises(ValueError, match="already initialised.*reset=True"):
+        solar.initialize(*sine_batch(0.0, 1.0, n=25, seed=2))
+    assert solar.num_models == 2 and int(solar.pair_counts.sum()) == 35
+    solar.initialize(*sine_batch(0.0, 1.0, n=25, seed=2), reset=True)
+    assert solar.num_models == 1 and solar.pair_counts.tolist() == [25]
+
+
 def test_centres_are_running_means_of_their_pairs():
     solar = SolarGP(num_inducing=8, w_gen=0.0, max_iters=MAX_ITERS, seed=0)
     X0, Y0 = sine_batch(0.0, 1.0, n=25, seed=1)

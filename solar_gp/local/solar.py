@@ -150,12 +150,16 @@ class SolarGP:
     # ------------------------------------------------------------------ learning
 
     @single_threaded
-    def initialize(self, X, Y) -> None:
+    def initialize(self, X, Y, *, reset: bool = False) -> None:
         """Train the first sparse GP on the initial pairs (§III-1): it seeds the base and first local model.
 
         :param X: [N, d] initial inputs (e.g. end-effector positions of jittered joints).
         :param Y: [N, R] initial outputs.
+        :param reset: allow re-initialising a trained model, which discards everything it learned.
+        :raises ValueError: if the model is already initialised and ``reset`` is False.
         """
+        if self.is_initialized and not reset:
+            raise ValueError("the model is already initialised: pass reset=True to discard what it learned")
         X = as_matrix(X, "X")
         Y = as_matrix(Y, "Y")
         matching_rows(X, Y)
