@@ -1,22 +1,24 @@
-"""The sequential teleoperation loop: Tester -> Predictor -> Generator -> Partitioner -> Trainer.
+"""The teleoperation loop: Tester -> Predictor -> Generator -> Partitioner -> Trainer.
 
-One process plays every node of the paper's Fig. 2 in turn (EXPERIMENTS.md, "The teleoperation loop";
-the paper's sequential n-link experiments, Table I). The tester commands the next waypoint ``x_t``;
-the predictor maps it to joint angles ``q_t``; the generator (a simulated arm) moves there, optionally
-through a first-order low-pass filter, clipped to its joint limits, and its actual pose yields the
-training pair ``(FK(q_t), encode(q_t))``, real experience even when the prediction was wrong; every
-``train_every`` steps the trainer learns the buffered pairs. The tracking error is
-``e_t = ||x_t - FK(q_t)||``.
+One loop, :func:`teleoperate`, plays the nodes of the paper's Fig. 2 over any trainer of
+:mod:`solar_gp.teleop.trainers` (see docs/runtime.md). The tester commands the next waypoint ``x_t``;
+the predictor (the trainer's newest snapshot) maps it to joint angles ``q_t``; the generator (a
+simulated arm) moves there, optionally through a first-order low-pass filter, clipped to its joint
+limits, and its actual pose yields the training pair ``(FK(q_t), encode(q_t))`` (real experience even
+when the prediction was wrong; optionally with sensor noise), which is submitted to the trainer. The
+tracking error is ``e_t = ||x_t - FK(q_t)||`` on the true pose.
 
 The trajectory is run ``num_train_passes`` times while training, then once more with training
 disabled (the frozen pass, which shows what the model learned). The robot carries on from where it is
-between passes.
+between passes. :func:`run_teleop` is the sequential loop of Table I (an in-process trainer, an update
+every ``train_every`` steps); :func:`solar_gp.teleop.runtime.run_parallel_teleop` the same loop in
+wall-clock time beside a trainer process (Fig. 5).
 
 Any regressor with ``initialize(X, Y)``, ``update(X, Y)``, ``predict(X) -> (mean, var)`` and
 ``num_models`` runs in the loop: :class:`solar_gp.local.solar.SolarGP` and every class of
 :mod:`solar_gp.baselines`. A model with ``snapshot()`` is, by default, predicted through its frozen
-:class:`~solar_gp.local.snapshot.PredictorSnapshot`, refreshed after each update, as the parallel
-runtime does.
+:class:`~solar_gp.local.snapshot.PredictorSnapshot`, refreshed after each update. An initialised
+(trained) model is a valid start: the loop continues learning from it and skips the initial jitter.
 """
 
 from __future__ import annotations
@@ -32,13 +34,37 @@ from ..encoding import AngleEncoder
 from ..metrics import rmse, tracking_errors
 from ..robots.kinematics import Arm
 from ..validation import as_count, as_matrix
+from .trainers import InProcessTrainer, TrainerError, UpdateReport
 
-__all__ = ["TeleopResult", "run_teleop"]
+__all__ = [
+    "Sensor",
+    "TeleopResult",
+    "TeleopSetup",
+    "TrainerFault",
+    "check_flag",
+    "is_real",
+    "joint_command",
+    "prepare_run",
+    "run_teleop",
+    "teleoperate",
+]
 
 logger = logging.getLogger(__name__)
 
-UPDATE_ERRORS = (np.linalg.LinAlgError, ValueError)
-"""Exceptions of ``model.update`` the loop survives: the pairs stay buffered for the next update."""
+
+@dataclass(frozen=True)
+class TrainerFault:
+    """A trainer that died during a run.
+
+    :param step: the step at which the fault was noticed.
+    :param message: the :class:`~solar_gp.teleop.trainers.TrainerError`'s message (exit code or
+        traceback).
+    :param restarted: whether a new trainer was started from the last good model.
+    """
+
+    step: int
+    message: str
+    restarted: bool
 
 
 @dataclass(frozen=True)
@@ -60,6 +86,7 @@ class TeleopResult:
     :param frozen_pass: whether the last pass ran with training disabled.
     :param inducing_inputs: at the end of the run, the inducing inputs [M_k, d] of each local model
         (or the model's single set); empty when the model exposes none.
+    :param faults: every trainer fault of the run, in order, and whether a new trainer was started.
     """
 
     targets: np.ndarray
@@ -76,6 +103,7 @@ class TeleopResult:
     num_train_passes: int
     frozen_pass: bool
     inducing_inputs: tuple[np.ndarray, ...] = ()
+    faults: tuple[TrainerFault, ...] = ()
 
     @property
     def num_passes(self) -> int:
@@ -136,10 +164,12 @@ def run_teleop(
     joint_noise_degrees: float = 0.0,
     rng: np.random.Generator | int | None = None,
 ) -> TeleopResult:
-    """Learn the inverse kinematics of ``robot`` online while it tracks ``waypoints``.
+    """Learn the inverse kinematics of ``robot`` online while it tracks ``waypoints``, sequentially.
 
-    :param model: an uninitialised streaming regressor (``initialize``, ``update``, ``predict``,
-        ``num_models``); it learns x -> [sin q, cos q] and is left trained.
+    :param model: a streaming regressor (``initialize``, ``update``, ``predict``, ``num_models``); it
+        learns x -> [sin q, cos q] and is left trained. Uninitialised, it is first initialised on
+        ``num_init`` jittered pairs; initialised (``is_initialized``), it continues learning from what
+        it knows and no initial pairs are drawn.
     :param robot: the simulated arm, with n joints and a d-dimensional workspace.
     :param waypoints: [P, d] the commanded path; one pass runs it once.
     :param q0: [n] start pose [rad], within the joint limits; the initial pairs are jittered about it
@@ -147,7 +177,7 @@ def run_teleop(
     :param num_init: N_init, initial pairs (paper §III-1).
     :param init_jitter_degrees: half-width of the uniform initial jitter per joint [deg].
     :param train_every: update the model after every this many training steps; any pairs still
-        buffered at the end of the last training pass are learned then.
+        pending at the end of the last training pass are learned then.
     :param num_train_passes: passes with training (0 for none).
     :param frozen_pass: add one pass with training disabled.
     :param lowpass_coefficient: a in (0, 1] of the first-order joint-command filter
@@ -162,123 +192,220 @@ def run_teleop(
     :param rng: numpy Generator or seed for the initial jitter, then the sensor noise.
     :returns: the run's :class:`TeleopResult`.
     """
-    waypoints, q0 = _check_run(
-        model,
-        robot,
-        waypoints,
-        q0,
-        num_init,
-        init_jitter_degrees,
-        num_train_passes,
-        frozen_pass,
-        lowpass_coefficient,
-        position_noise,
-        joint_noise_degrees,
-        rng,
-    )
     as_count(train_every, "train_every", minimum=1)
-    _check_flag(use_snapshot, "use_snapshot")
-
-    rng = np.random.default_rng(rng)
-    encoder = _initialize(model, robot, q0, num_init, init_jitter_degrees, rng)
-    sense = _Sensor(robot, encoder, position_noise, joint_noise_degrees, rng)
-
-    trainer = _Trainer(model, use_snapshot and hasattr(model, "snapshot"))
-    num_passes = num_train_passes + int(frozen_pass)
-    num_steps = num_passes * waypoints.shape[0]
-    joint_commands = np.empty((num_steps, robot.num_joints))
-    predict_seconds = np.empty(num_steps)
-    num_models = np.empty(num_steps, dtype=int)
-    q_current = q0
-    step = 0
-    for pass_number in range(num_passes):
-        training = pass_number < num_train_passes
-        for x in waypoints:
-            q_current, predict_seconds[step] = _joint_command(
-                trainer.predictor, encoder, robot, x, q_current, lowpass_coefficient
-            )
-            joint_commands[step] = q_current
-            if training:
-                trainer.record(*sense(q_current))
-                if trainer.num_recorded % train_every == 0:
-                    trainer.update(step)
-            num_models[step] = model.num_models
-            step += 1
-        if pass_number == num_train_passes - 1 and trainer.num_buffered:
-            trainer.update(step - 1)
-            num_models[step - 1] = model.num_models
-
-    result = _result(
+    check_flag(use_snapshot, "use_snapshot")
+    setup = prepare_run(
         model,
         robot,
         waypoints,
-        joint_commands,
-        num_models,
-        predict_seconds,
-        (trainer.update_steps, trainer.update_seconds, trainer.failed_update_steps, trainer.new_model_steps),
-        num_train_passes,
-        frozen_pass,
+        q0=q0,
+        num_init=num_init,
+        init_jitter_degrees=init_jitter_degrees,
+        num_train_passes=num_train_passes,
+        frozen_pass=frozen_pass,
+        lowpass_coefficient=lowpass_coefficient,
+        position_noise=position_noise,
+        joint_noise_degrees=joint_noise_degrees,
+        rng=rng,
     )
-    logger.info(
-        "teleoperation done: pass RMSE %s m, %d model(s)",
-        np.array2string(result.pass_rmse, precision=4),
-        model.num_models,
+    trainer = InProcessTrainer(
+        model,
+        train_every=train_every,
+        use_snapshot=use_snapshot and callable(getattr(model, "snapshot", None)),
     )
+    result, _ = teleoperate(trainer, setup)
     return result
 
 
-def _initialize(
-    model, robot: Arm, q0: np.ndarray, num_init: int, degrees: float, rng: np.random.Generator
-) -> AngleEncoder:
-    """Initialise ``model`` on ``num_init`` poses jittered about q0; the encoder of its outputs."""
-    encoder = AngleEncoder(robot.num_joints)
-    q_init = robot.jitter(q0, num_init, degrees, rng)
-    model.initialize(robot.fk(q_init), encoder.encode(q_init))
-    logger.info("initialised %s on %d jittered pairs about q0", type(model).__name__, num_init)
-    return encoder
+@dataclass(frozen=True)
+class TeleopSetup:
+    """A checked teleoperation run, its model initialised: everything :func:`teleoperate` needs but a
+    trainer.
+
+    :param robot: the arm.
+    :param waypoints: [P, d] the commanded path.
+    :param q0: [n] the start pose [rad].
+    :param num_train_passes: passes with training.
+    :param frozen_pass: whether one pass without training follows.
+    :param lowpass_coefficient: the joint-command filter's coefficient, or None.
+    :param encoder: the encoding of joint angles the model learns.
+    :param sensor: what a pose records as a training pair.
+    :param num_models: the model's ``num_models`` at the start.
+    """
+
+    robot: Arm
+    waypoints: np.ndarray
+    q0: np.ndarray
+    num_train_passes: int
+    frozen_pass: bool
+    lowpass_coefficient: float | None
+    encoder: AngleEncoder
+    sensor: Sensor
+    num_models: int
+
+    @property
+    def num_passes(self) -> int:
+        """Passes over the path, the frozen one included."""
+        return self.num_train_passes + int(self.frozen_pass)
 
 
-def _result(
+def prepare_run(
     model,
-    robot: Arm,
-    waypoints: np.ndarray,
-    joint_commands: np.ndarray,
-    num_models: np.ndarray,
-    predict_seconds: np.ndarray,
-    updates: tuple[list, list, list, list],
+    robot,
+    waypoints,
+    *,
+    q0,
+    num_init: int,
+    init_jitter_degrees: float,
     num_train_passes: int,
     frozen_pass: bool,
-) -> TeleopResult:
-    """The :class:`TeleopResult` of a run; ``updates`` = (steps, seconds, failed steps, new-model steps)."""
-    num_passes = num_train_passes + int(frozen_pass)
+    lowpass_coefficient: float | None,
+    position_noise: float,
+    joint_noise_degrees: float,
+    rng,
+) -> TeleopSetup:
+    """Check what every teleoperation loop takes, then initialise ``model`` (unless it is trained).
+
+    The arguments are those of :func:`run_teleop`. The generator made of ``rng`` draws the initial
+    jitter (when the model is uninitialised), then the sensor noise.
+
+    :raises ValueError: naming the first bad argument, before the model is touched.
+    :raises TypeError: if ``model`` or ``robot`` is of the wrong kind.
+    """
+    _check_interface(model, robot)
+    waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
+    q0 = _check_start_pose(q0, robot)
+    as_count(num_init, "num_init", minimum=1)
+    _check_non_negative(init_jitter_degrees, "init_jitter_degrees")
+    as_count(num_train_passes, "num_train_passes", minimum=0)
+    check_flag(frozen_pass, "frozen_pass")
+    if num_train_passes == 0 and not frozen_pass:
+        raise ValueError("num_train_passes is 0 and frozen_pass is False: there is no pass to run")
+    if lowpass_coefficient is not None and not (
+        is_real(lowpass_coefficient) and 0.0 < lowpass_coefficient <= 1.0
+    ):
+        raise ValueError(f"lowpass_coefficient must lie in (0, 1] or be None, got {lowpass_coefficient!r}")
+    _check_non_negative(position_noise, "position_noise")
+    _check_non_negative(joint_noise_degrees, "joint_noise_degrees")
+    is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
+    if not (rng is None or is_seed or isinstance(rng, np.random.Generator)):
+        raise ValueError(f"rng must be a numpy Generator, a non-negative integer seed or None, got {rng!r}")
+    encoder = AngleEncoder(robot.num_joints)
+    rng = np.random.default_rng(rng)
+    if getattr(model, "is_initialized", False):
+        _check_trained(model, robot, encoder)
+        logger.info(
+            "continuing from a trained %s (%d model(s)): no initial pairs",
+            type(model).__name__,
+            model.num_models,
+        )
+    else:
+        q_init = robot.jitter(q0, num_init, init_jitter_degrees, rng)
+        model.initialize(robot.fk(q_init), encoder.encode(q_init))
+        logger.info("initialised %s on %d jittered pairs about q0", type(model).__name__, num_init)
+    return TeleopSetup(
+        robot=robot,
+        waypoints=waypoints,
+        q0=q0,
+        num_train_passes=int(num_train_passes),
+        frozen_pass=bool(frozen_pass),
+        lowpass_coefficient=lowpass_coefficient,
+        encoder=encoder,
+        sensor=Sensor(robot, encoder, position_noise, joint_noise_degrees, rng),
+        num_models=model.num_models,
+    )
+
+
+def teleoperate(
+    trainer, setup: TeleopSetup, *, period: float | None = None, max_restarts: int = 0
+) -> tuple[TeleopResult, object]:
+    """The one teleoperation loop: run ``setup``'s passes, learning through ``trainer``.
+
+    Each training step predicts with ``trainer.snapshot()``, moves, and ``submit``s the pair recorded;
+    after the training passes ``trainer.close()`` learns what is left and hands the model back, and
+    the frozen pass runs on the trainer's final snapshot. An update's step is the step at which its
+    report was first seen (for an in-process trainer, the step whose pair completed its batch).
+
+    A :class:`~solar_gp.teleop.trainers.TrainerError` (the trainer died) is recorded as a
+    :class:`TrainerFault`; while fewer than ``max_restarts`` faults have occurred, the trainer is
+    restarted (``trainer.restart()``, from its last good model, the pairs not yet learned resent) and
+    the step carries on with the last good snapshot; after that the error propagates.
+
+    :param trainer: a trainer of :mod:`solar_gp.teleop.trainers` (``submit``, ``snapshot``, ``close``,
+        ``reports``), holding the model ``setup`` was prepared with.
+    :param setup: the run, from :func:`prepare_run`.
+    :param period: seconds between commands (each pass paced from its start), or None to run as fast
+        as the trainer allows.
+    :param max_restarts: how many times a dead trainer is restarted.
+    :returns: ``(result, model)``: the :class:`TeleopResult` and the trained model.
+    """
+    waypoints, robot = setup.waypoints, setup.robot
+    num_steps = setup.num_passes * waypoints.shape[0]
+    joint_commands = np.empty((num_steps, robot.num_joints))
+    predict_seconds = np.empty(num_steps)
+    num_models = np.empty(num_steps, dtype=int)
+    tally = _Tally(setup.num_models)
+    faults = _Faults(trainer, max_restarts)
+    q_current = setup.q0
+    step = 0
+    with trainer:
+        start = time.perf_counter()
+        for _ in range(setup.num_train_passes):
+            for x in waypoints:
+                predictor = faults.call(trainer.snapshot, step)
+                q_current, predict_seconds[step] = joint_command(predictor, setup, x, q_current)
+                joint_commands[step] = q_current
+                try:
+                    trainer.submit(*setup.sensor(q_current))
+                except TrainerError as err:  # the pair is kept: a restart resends it
+                    faults.recover(err, step)
+                num_models[step] = tally.account(trainer.reports, step)
+                step += 1
+                _pace(start, step, period)
+        model = faults.call(trainer.close, max(step - 1, 0))
+        if setup.num_train_passes:
+            num_models[step - 1] = tally.account(trainer.reports, step - 1)
+    predictor = trainer.snapshot()
+    if setup.frozen_pass:
+        start = time.perf_counter()
+        for i, x in enumerate(waypoints):
+            q_current, predict_seconds[step] = joint_command(predictor, setup, x, q_current)
+            joint_commands[step] = q_current
+            num_models[step] = model.num_models
+            step += 1
+            _pace(start, i + 1, period)
+
     reached = robot.fk(joint_commands)
-    targets = np.tile(waypoints, (num_passes, 1))
-    update_steps, update_seconds, failed_steps, new_model_steps = updates
-    return TeleopResult(
+    targets = np.tile(waypoints, (setup.num_passes, 1))
+    result = TeleopResult(
         targets=targets,
         reached=reached,
         errors=tracking_errors(targets, reached),
         joint_commands=joint_commands,
-        pass_index=np.repeat(np.arange(num_passes), waypoints.shape[0]),
+        pass_index=np.repeat(np.arange(setup.num_passes), waypoints.shape[0]),
         num_models=num_models,
         predict_seconds=predict_seconds,
-        update_steps=np.array(update_steps, dtype=int),
-        update_seconds=np.array(update_seconds, dtype=float),
-        failed_update_steps=np.array(failed_steps, dtype=int),
-        new_model_steps=np.array(new_model_steps, dtype=int),
-        num_train_passes=int(num_train_passes),
-        frozen_pass=bool(frozen_pass),
+        update_steps=np.array(tally.update_steps, dtype=int),
+        update_seconds=np.array(tally.update_seconds, dtype=float),
+        failed_update_steps=np.array(tally.failed_steps, dtype=int),
+        new_model_steps=np.array(tally.new_model_steps, dtype=int),
+        num_train_passes=setup.num_train_passes,
+        frozen_pass=setup.frozen_pass,
         inducing_inputs=_inducing_inputs(model),
+        faults=tuple(faults.faults),
     )
+    logger.info(
+        "teleoperation done: pass RMSE %s m, %d update(s), %d model(s), %d fault(s)",
+        np.array2string(result.pass_rmse, precision=4),
+        result.update_steps.size,
+        model.num_models,
+        len(result.faults),
+    )
+    return result, model
 
 
-def _joint_command(
-    predictor,
-    encoder: AngleEncoder,
-    robot: Arm,
-    x: np.ndarray,
-    q_previous: np.ndarray,
-    lowpass_coefficient: float | None,
+def joint_command(
+    predictor, setup: TeleopSetup, x: np.ndarray, q_previous: np.ndarray
 ) -> tuple[np.ndarray, float]:
     """The joint angles [n] sent for the command x: [d] (predicted, decoded, filtered, clipped).
 
@@ -287,15 +414,17 @@ def _joint_command(
     start = time.perf_counter()
     mean, _ = predictor.predict(x[np.newaxis, :])
     seconds = time.perf_counter() - start
-    q = encoder.decode(mean)[0]
-    if lowpass_coefficient is not None:
-        q = q_previous + lowpass_coefficient * (q - q_previous)
-    return robot.clip(q), seconds
+    q = setup.encoder.decode(mean)[0]
+    if setup.lowpass_coefficient is not None:
+        q = q_previous + setup.lowpass_coefficient * (q - q_previous)
+    return setup.robot.clip(q), seconds
 
 
-class _Sensor:
+class Sensor:
     """What the loop records of a pose: the training pair, with optional Gaussian sensor noise.
 
+    :param robot: the arm, whose forward kinematics give the position.
+    :param encoder: the encoding of joint angles the model learns.
     :param position_noise: standard deviation of the noise on each position coordinate [m].
     :param joint_noise_degrees: standard deviation of the noise on each joint angle [deg].
     :param rng: the loop's generator; nothing is drawn when both deviations are zero.
@@ -317,63 +446,83 @@ class _Sensor:
         return x, self.encoder.encode(q)
 
 
-class _Trainer:
-    """The trainer side of the loop: the experience buffer, updates that survive failure, the predictor.
+def is_real(value) -> bool:
+    """Whether ``value`` is a real number (not a bool)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
-    :param model: an initialised streaming regressor.
-    :param use_snapshot: predict through ``model.snapshot()``, rebuilt after every successful update.
-    """
 
-    def __init__(self, model, use_snapshot: bool) -> None:
-        self.model = model
-        self.use_snapshot = use_snapshot
-        self.predictor = model.snapshot() if use_snapshot else model
-        self.num_recorded = 0
-        self._inputs: list[np.ndarray] = []
-        self._outputs: list[np.ndarray] = []
+def check_flag(value, name: str) -> None:
+    """Raise a ``ValueError`` naming ``name`` unless ``value`` is True or False."""
+    if type(value) not in (bool, np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
+class _Tally:
+    """The loop's account of the trainer's reports: the steps of updates, failures and new models."""
+
+    def __init__(self, num_models: int) -> None:
+        self.num_models = num_models
         self.update_steps: list[int] = []
         self.update_seconds: list[float] = []
-        self.failed_update_steps: list[int] = []
+        self.failed_steps: list[int] = []
         self.new_model_steps: list[int] = []
+        self._seen = 0
 
-    @property
-    def num_buffered(self) -> int:
-        """Pairs recorded and not yet learned."""
-        return len(self._inputs)
+    def account(self, reports: list[UpdateReport], step: int) -> int:
+        """Note the reports not seen yet as seen at ``step``; the model count after them."""
+        for report in reports[self._seen :]:
+            if report.failed:
+                self.failed_steps.append(step)
+                logger.warning(
+                    "update at step %d failed (%s); keeping its %d pair(s) for the next update",
+                    step,
+                    report.message,
+                    report.num_pairs,
+                )
+            else:
+                self.update_steps.append(step)
+                self.update_seconds.append(report.seconds)
+                logger.debug(
+                    "update at step %d: %d pair(s) in %.3f s", step, report.num_pairs, report.seconds
+                )
+            if report.num_models > self.num_models:
+                self.new_model_steps.append(step)
+            self.num_models = report.num_models
+        self._seen = len(reports)
+        return self.num_models
 
-    def record(self, x: np.ndarray, y: np.ndarray) -> None:
-        """Buffer one pair, x: [1, d], y: [1, R]."""
-        self._inputs.append(x)
-        self._outputs.append(y)
-        self.num_recorded += 1
 
-    def update(self, step: int) -> None:
-        """Learn the buffered pairs; if the model raises, log it and keep them for the next update."""
-        num_models_before = self.model.num_models
-        start = time.perf_counter()
-        try:
-            self.model.update(np.vstack(self._inputs), np.vstack(self._outputs))
-        except UPDATE_ERRORS as err:
-            self.failed_update_steps.append(step)
-            logger.warning(
-                "update at step %d failed (%s: %s); keeping its %d pair(s) for the next update",
-                step,
-                type(err).__name__,
-                err,
-                self.num_buffered,
-            )
-            return
-        self.update_seconds.append(time.perf_counter() - start)
-        self.update_steps.append(step)
-        logger.debug(
-            "update at step %d: %d pair(s) in %.3f s", step, self.num_buffered, self.update_seconds[-1]
-        )
-        self._inputs.clear()
-        self._outputs.clear()
-        if self.model.num_models > num_models_before:
-            self.new_model_steps.append(step)
-        if self.use_snapshot:
-            self.predictor = self.model.snapshot()
+class _Faults:
+    """The loop's faults: each recorded, the trainer restarted while restarts remain."""
+
+    def __init__(self, trainer, max_restarts: int) -> None:
+        self.trainer = trainer
+        self.max_restarts = as_count(max_restarts, "max_restarts", minimum=0)
+        self.faults: list[TrainerFault] = []
+
+    def recover(self, error: TrainerError, step: int) -> None:
+        """Record ``error`` at ``step`` and restart the trainer, or raise it when no restart is left."""
+        restarting = len(self.faults) < self.max_restarts
+        self.faults.append(TrainerFault(step, str(error), restarting))
+        if not restarting:
+            logger.error("trainer fault at step %d, no restart left: %s", step, error)
+            raise error
+        logger.warning("trainer fault at step %d (%s); restarting from the last good model", step, error)
+        self.trainer.restart()
+
+    def call(self, method, step: int):
+        """``method()``, recovering from trainer faults (and calling it again) while restarts remain."""
+        while True:
+            try:
+                return method()
+            except TrainerError as err:
+                self.recover(err, step)
+
+
+def _pace(start: float, num_done: int, period: float | None) -> None:
+    """Sleep until command ``num_done`` of a pass begun at ``start`` is due (no sleep without a period)."""
+    if period is not None:
+        time.sleep(max(0.0, start + num_done * period - time.perf_counter()))
 
 
 def _inducing_inputs(model) -> tuple[np.ndarray, ...]:
@@ -396,6 +545,16 @@ def _check_interface(model, robot) -> None:
         raise TypeError(f"robot must be a solar_gp.robots.Arm, got {type(robot).__name__}")
 
 
+def _check_trained(model, robot: Arm, encoder: AngleEncoder) -> None:
+    """Raise a ``ValueError`` unless a trained ``model`` maps this robot's positions to its joints."""
+    expected = (robot.workspace_dim, encoder.output_dim)
+    actual = (getattr(model, "input_dim", expected[0]), getattr(model, "output_dim", expected[1]))
+    if actual != expected:
+        raise ValueError(
+            f"model was trained with (input_dim, output_dim) {actual}; the robot needs {expected}"
+        )
+
+
 def _check_start_pose(q0, robot: Arm) -> np.ndarray:
     try:
         q0 = np.array(q0, dtype=float)
@@ -410,51 +569,6 @@ def _check_start_pose(q0, robot: Arm) -> np.ndarray:
     return q0
 
 
-def _check_run(
-    model,
-    robot,
-    waypoints,
-    q0,
-    num_init,
-    init_jitter_degrees,
-    num_train_passes,
-    frozen_pass,
-    lowpass_coefficient,
-    position_noise,
-    joint_noise_degrees,
-    rng,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Check what every teleoperation loop takes, raising an error that names the first bad argument.
-
-    :returns: ``(waypoints, q0)`` as arrays, [P, d] and [n].
-    """
-    _check_interface(model, robot)
-    waypoints = as_matrix(waypoints, "waypoints", columns=robot.workspace_dim)
-    q0 = _check_start_pose(q0, robot)
-    as_count(num_init, "num_init", minimum=1)
-    if not _is_real(init_jitter_degrees) or not 0 <= init_jitter_degrees < np.inf:
-        raise ValueError(f"init_jitter_degrees must be finite and non-negative, got {init_jitter_degrees!r}")
-    as_count(num_train_passes, "num_train_passes", minimum=0)
-    _check_flag(frozen_pass, "frozen_pass")
-    if num_train_passes == 0 and not frozen_pass:
-        raise ValueError("num_train_passes is 0 and frozen_pass is False: there is no pass to run")
-    if lowpass_coefficient is not None and not (
-        _is_real(lowpass_coefficient) and 0.0 < lowpass_coefficient <= 1.0
-    ):
-        raise ValueError(f"lowpass_coefficient must lie in (0, 1] or be None, got {lowpass_coefficient!r}")
-    for name, value in (("position_noise", position_noise), ("joint_noise_degrees", joint_noise_degrees)):
-        if not _is_real(value) or not 0 <= value < np.inf:
-            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
-    is_seed = isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0
-    if not (rng is None or is_seed or isinstance(rng, np.random.Generator)):
-        raise ValueError(f"rng must be a numpy Generator, a non-negative integer seed or None, got {rng!r}")
-    return waypoints, q0
-
-
-def _is_real(value) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-
-
-def _check_flag(value, name: str) -> None:
-    if type(value) not in (bool, np.bool_):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
+def _check_non_negative(value, name: str) -> None:
+    if not is_real(value) or not 0 <= value < np.inf:
+        raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
