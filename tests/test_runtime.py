@@ -1,6 +1,9 @@
 """solar_gp.teleop.runtime: the trainer process (learning, failures kept, crashes reported) and the
 parallel teleoperation loop end to end."""
 
+import os
+import signal
+
 import numpy as np
 import pytest
 from conftest import sine_data
@@ -9,7 +12,7 @@ from solar_gp import SolarGP
 from solar_gp.baselines import StreamingSparseGP
 from solar_gp.robots import PlanarArm
 from solar_gp.robots.trajectories import circle
-from solar_gp.teleop import Trainer, TrainerError, run_parallel_teleop
+from solar_gp.teleop import Trainer, TrainerError, UpdateBudget, run_parallel_teleop
 
 
 class ConstantPredictor:
@@ -110,13 +113,13 @@ def test_bad_pairs_are_refused_before_they_reach_the_trainer():
         Trainer(CountingModel(), min_batch=0)
 
 
-def small_circle_run(model):
+def small_circle_run(model, **extra):
     """A 3-link arm along a 5 cm circle of 25 waypoints: two training passes at 50 Hz and a frozen one."""
     robot = PlanarArm([0.4, 0.35, 0.25])
     q0 = np.array([0.3, 0.9, 0.9])
     waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
     options = {"q0": q0, "rate_hz": 50.0, "num_init": 15, "min_batch": 5, "num_train_passes": 2, "rng": 0}
-    return run_parallel_teleop(model, robot, waypoints, **options)
+    return run_parallel_teleop(model, robot, waypoints, **options, **extra)
 
 
 def test_parallel_teleop_learns_while_it_tracks():
@@ -149,3 +152,63 @@ def test_parallel_teleop_rejects_bad_options():
         run_parallel_teleop(SolarGP(5, 0.8), robot, waypoints, q0=[0.3, 0.3], joint_noise_degrees=np.nan)
     with pytest.raises(ValueError, match="initialised before its trainer starts"):
         Trainer(SolarGP(5, 0.8))
+
+
+class KillOnce(SolarGP):
+    """A SolarGP whose trainer process kills itself (SIGKILL) in the update after ``kill_file`` appears."""
+
+    kill_file = None
+
+    def update(self, X, Y):
+        if self.kill_file is not None and os.path.exists(self.kill_file):
+            os.remove(self.kill_file)
+            os.kill(os.getpid(), signal.SIGKILL)
+        super().update(X, Y)
+
+
+def test_a_trainer_killed_mid_run_is_restarted_from_its_last_good_model(tmp_path):
+    model = KillOnce(10, 0.8, max_iters=10, seed=0)
+    model.kill_file = str(tmp_path / "kill")
+    (tmp_path / "kill").touch()
+    result, trained = small_circle_run(model, max_restarts=1)
+    assert len(result.faults) == 1 and result.faults[0].restarted
+    assert "exit code -9" in result.faults[0].message and 0 <= result.faults[0].step <= 49
+    assert int(np.sum(trained.pair_counts)) == 15 + 50, "every pair learned once, none lost with the child"
+    assert result.summary()["frozen_rmse"] < result.summary()["first_pass_rmse"]
+
+
+def test_a_fault_beyond_the_restarts_allowed_is_raised(tmp_path):
+    model = KillOnce(10, 0.8, max_iters=10, seed=0)
+    model.kill_file = str(tmp_path / "kill")
+    (tmp_path / "kill").touch()
+    with pytest.raises(TrainerError, match="exit code -9"):
+        small_circle_run(model)
+
+
+def test_a_trained_model_continues_learning_in_the_parallel_loop():
+    first, model = small_circle_run(SolarGP(10, 0.8, max_iters=10, seed=0))
+    second, model = small_circle_run(model)
+    assert int(np.sum(model.pair_counts)) == 15 + 50 + 50, "no new initial pairs"
+    assert second.pass_rmse[0] < first.pass_rmse[0], "it starts from what it learned"
+
+
+def test_a_slow_trainer_within_a_budget_learns_capped_batches_and_every_pair():
+    """The lag scenario at small size: the trainer 4x slower, at most 6 pairs and ~20 ms per update."""
+    budget = UpdateBudget(max_pairs=6, seconds=0.02)
+    result, model = small_circle_run(SolarGP(10, 0.8, max_iters=20, seed=0), budget=budget, slowdown=4.0)
+    assert int(np.sum(model.pair_counts)) == 15 + 50 and model.max_iters == 20
+    assert result.summary()["num_updates"] >= 2 and not result.faults
+    assert result.summary()["frozen_rmse"] < result.summary()["first_pass_rmse"]
+
+
+def test_trainer_reports_say_which_pairs_each_snapshot_includes():
+    with Trainer(
+        CountingModel(), min_batch=3, budget=UpdateBudget(max_pairs=2), start_method="fork"
+    ) as trainer:
+        trainer.submit(np.arange(5.0)[:, None].repeat(2, axis=1), np.zeros((5, 1)))
+        while not trainer.reports:
+            trainer.snapshot()
+        assert trainer.reports[0].learned == (0, 4), "an even sub-sample, the oldest and the newest"
+    learned = [i for report in trainer.reports for i in report.learned]
+    assert sorted(learned) == [0, 1, 2, 3, 4] and trainer.pending()[0].shape == (0, 2)
+    assert trainer.model.learned == 5
