@@ -5,7 +5,8 @@ with the trainer slowed by each ``--factors`` value (after each update the train
 ``factor - 1`` times the update's duration, so it learns ``factor`` times slower; 1 is unslowed), with
 and without an update budget (``--max-pairs`` pairs per update at most, iterations cut to keep an
 update near ``--budget-seconds``), and prints the frozen-pass RMSE, the model count, the updates and
-their median duration, and the pairs left pending at the end of the last training pass.
+their median duration, and the median cost of the model checkpoint the trainer sends with each
+snapshot (pickling time in the trainer process, size).
 
     python scripts/bench_lag.py [--factors 1 2 4 8] [--seeds 0] [--num-points 400] [--passes 3]
         [--mode budget none] [--max-pairs 25] [--budget-seconds 0.5]
@@ -20,13 +21,14 @@ import numpy as np
 
 from solar_gp.experiment.config import load_config
 from solar_gp.experiment.runner import TeleopConfig, build_model, build_robot, build_waypoints
-from solar_gp.teleop import UpdateBudget, run_parallel_teleop
+from solar_gp.teleop import Trainer, UpdateBudget, teleoperate
+from solar_gp.teleop.loop import prepare_run
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def run(case: TeleopConfig, seed: int, factor: float, budget: UpdateBudget | None):
-    """One run of ``case``: ``(result, seconds of the whole run)``."""
+    """One run of ``case``: ``(result, seconds of the whole run, the trainer's update reports)``."""
     robot = build_robot(case.robot)
     q0 = np.asarray(case.q0, dtype=float)
     waypoints = build_waypoints(case.trajectory, robot.fk(q0[np.newaxis, :])[0])
@@ -34,21 +36,23 @@ def run(case: TeleopConfig, seed: int, factor: float, budget: UpdateBudget | Non
     model = build_model(case.model, seed)
     loop = case.loop
     start = time.perf_counter()
-    result, _ = run_parallel_teleop(
+    setup = prepare_run(
         model,
         robot,
         waypoints,
         q0=q0,
-        rate_hz=loop.rate_hz,
         num_init=loop.num_init,
         init_jitter_degrees=loop.init_jitter_degrees,
-        min_batch=loop.train_every,
-        budget=budget,
         num_train_passes=loop.num_train_passes,
-        slowdown=factor,
+        frozen_pass=True,
+        lowpass_coefficient=loop.lowpass_coefficient,
+        position_noise=loop.position_noise,
+        joint_noise_degrees=loop.joint_noise_degrees,
         rng=seed,
     )
-    return result, time.perf_counter() - start
+    trainer = Trainer(model, min_batch=loop.train_every, budget=budget, slowdown=factor)
+    result, _ = teleoperate(trainer, setup, period=1.0 / loop.rate_hz)
+    return result, time.perf_counter() - start, trainer.reports
 
 
 def main():
@@ -83,13 +87,16 @@ def main():
     for mode in args.mode:
         for factor in args.factors:
             for seed in args.seeds:
-                result, seconds = run(case, seed, factor, budgets[mode])
+                result, seconds, reports = run(case, seed, factor, budgets[mode])
                 summary = result.summary()
+                checkpoints = [r for r in reports if not r.failed]
+                checkpoint_ms = np.median([r.checkpoint_seconds for r in checkpoints]) * 1e3
+                checkpoint_kb = np.median([r.checkpoint_bytes for r in checkpoints]) / 1e3
                 print(
                     f"{mode:>6s} {factor:8g} {seed:4d} {summary['frozen_rmse'] * 1e3:11.2f} "
                     f"{summary['last_train_pass_rmse'] * 1e3:15.2f} {summary['num_models']:6d} "
                     f"{summary['num_updates']:7d} {summary['median_update_seconds']:17.3f} "
-                    f"{len(result.faults):6d} {seconds:7.1f}",
+                    f"{len(result.faults):6d} {seconds:7.1f} {checkpoint_ms:10.1f} {checkpoint_kb:8.0f}",
                     flush=True,
                 )
 

@@ -432,3 +432,34 @@ def test_a_model_or_robot_of_the_wrong_kind_raises_type_error(arm):
         run_teleop(object(), arm, pentagon_path(arm, 5), q0=Q0)
     with pytest.raises(TypeError, match="robot"):
         run_teleop(FakeModel(Q0), "arm", pentagon_path(arm, 5), q0=Q0)
+
+
+class TrainedModel(FakeModel):
+    """A FakeModel that reports itself initialised, with the dimensions of the 3-link arm."""
+
+    is_initialized, input_dim, output_dim = True, 2, 6
+
+
+def test_a_trained_model_continues_learning_without_initial_pairs(arm):
+    model = TrainedModel(Q0)
+    result = run_teleop(model, arm, pentagon_path(arm, 6), q0=Q0, train_every=3, num_train_passes=1, rng=0)
+    assert model.initial_pairs is None, "no initial jitter, nothing re-initialised"
+    assert model.update_calls == [3, 3] and result.update_steps.tolist() == [2, 5]
+
+
+def test_a_trained_model_of_other_dimensions_is_refused(arm):
+    model = TrainedModel(Q0)
+    model.output_dim = 4
+    with pytest.raises(ValueError, match="model was trained with"):
+        run_teleop(model, arm, pentagon_path(arm, 6), q0=Q0)
+
+
+def test_a_trained_solar_gp_is_a_valid_start(arm):
+    """A second run on the trained model adds only its training pairs, and starts from what it knows."""
+    waypoints = pentagon_path(arm, 21)
+    model = SolarGP(num_inducing=10, w_gen=0.8, max_iters=10, seed=0)
+    options = {"q0": Q0, "num_init": 20, "train_every": 7, "num_train_passes": 1, "rng": 0}
+    first = run_teleop(model, arm, waypoints, **options)
+    second = run_teleop(model, arm, waypoints, **options)
+    assert int(model.pair_counts.sum()) == 20 + 21 + 21
+    assert second.pass_rmse[0] < first.pass_rmse[0]

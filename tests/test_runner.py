@@ -99,6 +99,14 @@ def test_sensor_noise_must_be_finite_and_non_negative():
             LoopConfig(**{name: value})
 
 
+def test_update_budget_and_restarts_are_checked():
+    loop = LoopConfig(rate_hz=50.0, max_batch=20, update_budget=0.5, max_restarts=2)
+    assert (loop.max_batch, loop.update_budget, loop.max_restarts) == (20, 0.5, 2)
+    for name, value in (("max_batch", 0), ("max_restarts", -1), ("update_budget", 0.0), ("max_batch", True)):
+        with pytest.raises(ValueError, match=f"loop.{name}"):
+            LoopConfig(**{name: value})
+
+
 def test_built_in_default_job_is_the_pentagon_case():
     pentagon = load_config(TeleopConfig, next(path for path in CONFIGS if path.stem == "pentagon"))
     default = TeleopConfig()

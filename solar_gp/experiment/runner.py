@@ -16,7 +16,7 @@ from .. import baselines
 from ..local import SolarGP
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
-from ..teleop import TeleopResult, run_parallel_teleop, run_teleop
+from ..teleop import TeleopResult, UpdateBudget, run_parallel_teleop, run_teleop
 
 MODELS = {
     "solar": SolarGP,
@@ -83,7 +83,9 @@ class LoopConfig:
     :func:`solar_gp.teleop.run_parallel_teleop` at that command rate, its trainer learning at least
     ``train_every`` pairs per update (``use_snapshot`` must then be True). ``position_noise`` [m] and
     ``joint_noise_degrees`` [deg] are the standard deviations of the Gaussian sensor noise on the
-    recorded pairs (finite, >= 0).
+    recorded pairs (finite, >= 0). With a rate, ``max_batch`` (pairs) and ``update_budget`` (seconds)
+    bound what one update may cost (:class:`solar_gp.teleop.UpdateBudget`; None: no bound) and
+    ``max_restarts`` is how many times a trainer that dies is restarted.
     """
 
     num_init: int = 30
@@ -96,6 +98,9 @@ class LoopConfig:
     rate_hz: float | None = None
     position_noise: float = 0.0
     joint_noise_degrees: float = 0.0
+    max_batch: int | None = None
+    update_budget: float | None = None
+    max_restarts: int = 0
 
     def __post_init__(self) -> None:
         for name in ("position_noise", "joint_noise_degrees"):
@@ -103,6 +108,17 @@ class LoopConfig:
             number = isinstance(value, (int, float)) and not isinstance(value, bool)
             if not number or not 0 <= value < float("inf"):
                 raise ValueError(f"loop.{name} must be finite and non-negative, got {value!r}")
+        for name, minimum in (("max_batch", 1), ("max_restarts", 0)):
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int) or value < minimum
+            ):
+                raise ValueError(f"loop.{name} must be an integer >= {minimum}, got {value!r}")
+        budget = self.update_budget
+        if budget is not None and (isinstance(budget, bool) or not 0 < budget < float("inf")):
+            raise ValueError(
+                f"loop.update_budget must be a positive number of seconds or null, got {budget!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -187,8 +203,16 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
         )
     if not loop.use_snapshot:
         raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
+    budget = UpdateBudget(max_pairs=loop.max_batch, seconds=loop.update_budget)
     result, _ = run_parallel_teleop(
-        model, robot, waypoints, rate_hz=loop.rate_hz, min_batch=loop.train_every, **options
+        model,
+        robot,
+        waypoints,
+        rate_hz=loop.rate_hz,
+        min_batch=loop.train_every,
+        budget=budget,
+        max_restarts=loop.max_restarts,
+        **options,
     )
     return result
 

@@ -24,6 +24,7 @@ import pickle
 import queue
 import time
 import traceback
+from dataclasses import replace
 
 import numpy as np
 
@@ -334,7 +335,10 @@ def _outcome(model, report: UpdateReport) -> tuple:
     """``(report, snapshot, checkpoint)`` of an update; no snapshot nor checkpoint for a failed one."""
     if report.failed:
         return report, None, None
-    return report, predictor_of(model), pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+    start = time.perf_counter()
+    checkpoint = pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+    timed = replace(report, checkpoint_seconds=time.perf_counter() - start, checkpoint_bytes=len(checkpoint))
+    return timed, predictor_of(model), checkpoint
 
 
 def run_parallel_teleop(

@@ -46,6 +46,9 @@ class UpdateReport:
     :param learned: the submission indices (0-based, in the order pairs were submitted) of the pairs
         learned; empty for a failed update.
     :param iterations: the optimiser iterations the update was allowed (None: the model's own setting).
+    :param checkpoint_seconds: in a trainer process, the time spent pickling the model's checkpoint
+        after the update [s] (0 elsewhere).
+    :param checkpoint_bytes: the size of that checkpoint (0 elsewhere).
     """
 
     num_pairs: int
@@ -55,6 +58,8 @@ class UpdateReport:
     message: str = ""
     learned: tuple[int, ...] = ()
     iterations: int | None = None
+    checkpoint_seconds: float = 0.0
+    checkpoint_bytes: int = 0
 
 
 @dataclass(frozen=True)
