@@ -12,7 +12,20 @@ from solar_gp import SolarGP
 from solar_gp.baselines import StreamingSparseGP
 from solar_gp.robots import PlanarArm
 from solar_gp.robots.trajectories import circle
-from solar_gp.teleop import Trainer, TrainerError, UpdateBudget, run_parallel_teleop
+from solar_gp.teleop import Trainer, TrainerError, UpdateBudget, run_parallel_teleop, teleoperate
+from solar_gp.teleop.loop import prepare_run
+
+RUN_OPTIONS = {
+    "q0": np.array([0.3, 0.9, 0.9]),
+    "num_init": 15,
+    "init_jitter_degrees": 3.0,
+    "num_train_passes": 2,
+    "frozen_pass": True,
+    "lowpass_coefficient": None,
+    "position_noise": 0.0,
+    "joint_noise_degrees": 0.0,
+    "rng": 0,
+}
 
 
 class ConstantPredictor:
@@ -193,11 +206,22 @@ def test_a_trained_model_continues_learning_in_the_parallel_loop():
 
 
 def test_a_slow_trainer_within_a_budget_learns_capped_batches_and_every_pair():
-    """The lag scenario at small size: the trainer 4x slower, at most 6 pairs and ~20 ms per update."""
-    budget = UpdateBudget(max_pairs=6, seconds=0.02)
-    result, model = small_circle_run(SolarGP(10, 0.8, max_iters=20, seed=0), budget=budget, slowdown=4.0)
-    assert int(np.sum(model.pair_counts)) == 15 + 50 and model.max_iters == 20
-    assert result.summary()["num_updates"] >= 2 and not result.faults
+    """The lag scenario at small size, through the one loop: the trainer 4x slower, at most 6 pairs and
+    about 20 ms per update. How many updates run depends on the machine's load; whatever their number,
+    each learns at most 6 pairs (but the last, at close), within the model's iterations, and every pair
+    is learned by the end."""
+    robot = PlanarArm([0.4, 0.35, 0.25])
+    q0 = np.array([0.3, 0.9, 0.9])
+    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
+    model = SolarGP(10, 0.8, max_iters=20, seed=0)
+    setup = prepare_run(model, robot, waypoints, **RUN_OPTIONS)
+    trainer = Trainer(model, min_batch=5, budget=UpdateBudget(max_pairs=6, seconds=0.02), slowdown=4.0)
+    result, trained = teleoperate(trainer, setup, period=0.02)
+
+    assert all(r.num_pairs <= 6 for r in trainer.reports[:-1]) and not any(r.failed for r in trainer.reports)
+    assert all(1 <= r.iterations <= 20 for r in trainer.reports)
+    assert sorted(i for r in trainer.reports for i in r.learned) == list(range(50))
+    assert int(np.sum(trained.pair_counts)) == 15 + 50 and trained.max_iters == 20 and not result.faults
     assert result.summary()["frozen_rmse"] < result.summary()["first_pass_rmse"]
 
 

@@ -31,7 +31,7 @@ import numpy as np
 from ..robots.kinematics import Arm
 from ..validation import as_count, as_matrix, matching_rows
 from .loop import is_real, prepare_run, teleoperate
-from .trainers import Learner, TrainerError, UpdateBudget, UpdateReport, predictor_of
+from .trainers import Learner, TrainerError, UpdateBudget, UpdateReport, check_learning_options, predictor_of
 
 __all__ = ["Trainer", "run_parallel_teleop"]
 
@@ -86,7 +86,7 @@ class Trainer:
         if not model.is_initialized:
             raise ValueError("the model must be initialised before its trainer starts")
         self.min_batch = as_count(min_batch, "min_batch", minimum=1)
-        Learner(model, budget=budget, slowdown=slowdown)  # checks budget and slowdown here, not in the child
+        check_learning_options(model, budget, slowdown)
         self.budget, self.slowdown = budget, float(slowdown)
         self._input_dim, self._output_dim = model.input_dim, model.output_dim
         self._context = multiprocessing.get_context(start_method)
@@ -196,7 +196,7 @@ class Trainer:
         """Start a new trainer process from the last checkpoint, resending every pair not yet learned."""
         if self._closed:
             raise ValueError("the trainer is closed")
-        self.terminate(final=False)
+        self._stop()
         self.num_restarts += 1
         logger.warning(
             "restarting the trainer (restart %d) with %d pair(s) not yet learned",
@@ -206,13 +206,11 @@ class Trainer:
         self._failure = None
         self._start()
 
-    def terminate(self, *, final: bool = True) -> None:
-        """Stop the process at once (what it learned since its last snapshot is lost; the pairs are not)."""
-        if self._process.is_alive():
-            self._process.kill()
-        self._process.join(timeout=10.0)
-        self._shut()
-        self._closed = self._closed or final
+    def terminate(self) -> None:
+        """Stop the process at once and close the trainer (what it learned since its last snapshot is
+        lost; the pairs are not: see :meth:`pending`)."""
+        self._stop()
+        self._closed = True
 
     def _start(self) -> None:
         """Start a process from the checkpoint, with the pending pairs."""
@@ -237,6 +235,13 @@ class Trainer:
         self._process.start()
         writer.close()  # the child holds the only writer: its death reads as end of file here
         self._finished = False
+
+    def _stop(self) -> None:
+        """Kill the current process if it lives, and release its queue and pipe."""
+        if self._process.is_alive():
+            self._process.kill()
+        self._process.join(timeout=10.0)
+        self._shut()
 
     def _shut(self) -> None:
         """Release the queue and the pipe of the current process."""
@@ -279,9 +284,7 @@ class Trainer:
     def _fail(self, message: str):
         """Note the process as failed (stopping it) and raise :class:`TrainerError` with ``message``."""
         self._failure = message
-        if self._process.is_alive():
-            self._process.kill()
-            self._process.join(timeout=10.0)
+        self._stop()
         logger.error("%s; %d pair(s) not yet learned are kept", message.splitlines()[0], len(self._pending))
         raise TrainerError(message)
 

@@ -22,7 +22,16 @@ import numpy as np
 
 from ..validation import as_count, as_matrix, matching_rows
 
-__all__ = ["UPDATE_ERRORS", "InProcessTrainer", "Learner", "TrainerError", "UpdateBudget", "UpdateReport"]
+__all__ = [
+    "UPDATE_ERRORS",
+    "InProcessTrainer",
+    "Learner",
+    "TrainerError",
+    "UpdateBudget",
+    "UpdateReport",
+    "check_learning_options",
+    "predictor_of",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -107,6 +116,16 @@ class UpdateBudget:
         return int(np.clip(proposed, self.min_iters, ceiling))
 
 
+def check_learning_options(model, budget: UpdateBudget | None, slowdown: float) -> None:
+    """Raise a ``ValueError`` naming the option unless ``budget`` and ``slowdown`` suit ``model``."""
+    if not (isinstance(slowdown, (int, float)) and not isinstance(slowdown, bool) and 1 <= slowdown < np.inf):
+        raise ValueError(f"slowdown must be a finite number >= 1, got {slowdown!r}")
+    if budget is not None and not isinstance(budget, UpdateBudget):
+        raise ValueError(f"budget must be an UpdateBudget or None, got {budget!r}")
+    if budget is not None and budget.seconds is not None and getattr(model, "max_iters", None) is None:
+        raise ValueError(f"a time budget needs a model with max_iters; {type(model).__name__} has none")
+
+
 class Learner:
     """A model, the pairs it has not learned yet, and updates within an :class:`UpdateBudget`.
 
@@ -119,16 +138,11 @@ class Learner:
     """
 
     def __init__(self, model, *, budget: UpdateBudget | None = None, slowdown: float = 1.0) -> None:
-        if not (
-            isinstance(slowdown, (int, float)) and not isinstance(slowdown, bool) and 1 <= slowdown < np.inf
-        ):
-            raise ValueError(f"slowdown must be a finite number >= 1, got {slowdown!r}")
+        check_learning_options(model, budget, slowdown)
         self.model = model
         self.budget = budget or UpdateBudget()
         self.slowdown = float(slowdown)
         self._ceiling = getattr(model, "max_iters", None)
-        if self.budget.seconds is not None and self._ceiling is None:
-            raise ValueError(f"a time budget needs a model with max_iters; {type(model).__name__} has none")
         self.iterations = self._ceiling
         self._indices: list[np.ndarray] = []
         self._inputs: list[np.ndarray] = []
