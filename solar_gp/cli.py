@@ -6,16 +6,25 @@ import argparse
 import inspect
 import logging
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .experiment import benchmarks
 from .experiment.config import load_config, parse_grid
-from .experiment.outputs import SeedRun, prepare_directory, write_run_outputs
+from .experiment.outputs import (
+    SeedRun,
+    checkpoints,
+    prepare_directory,
+    read_checkpoint,
+    remove_checkpoint,
+    write_config,
+    write_run_outputs,
+)
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.records import RunRecord
-from .experiment.runner import TeleopConfig, train_case
+from .experiment.runner import MODELS, TeleopConfig, train_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .local.mixture import WEIGHTING_RULES
@@ -25,36 +34,76 @@ DEFAULT_COMMAND = "run"
 
 def _run(args: argparse.Namespace) -> int:
     """Run one teleoperation case (the built-in default, or a YAML config) and print what happened;
-    with ``--out DIR``, write the run's outputs there too."""
+    with ``--out DIR``, write the run's outputs there too (and checkpoints with ``--checkpoint-every``)."""
+    if args.resume is not None:
+        return _resume(args)
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     seeds = args.seeds or config.seeds[:1]
+    every = args.checkpoint_every
+    if every is not None:
+        _check_checkpointing(args, config, seeds)
     out = prepare_directory(args.out, force=args.force) if args.out is not None else None
+    if every is not None:
+        write_config(out, replace(config, seeds=tuple(seeds)))
     runs = []
     print(
         f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
         f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}"
     )
     for seed in seeds:
-        result, model = train_case(config, seed)
+        result, model = train_case(config, seed, checkpoint=checkpoints(out, seed, every) if every else None)
         runs.append(SeedRun(seed, result, model))
-        summary = result.summary()
-        passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
-        print(
-            f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
-            f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
-            f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
-        )
+        _print_seed_run(seed, result)
     if config.paper.rmse is not None:
         print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
     if out is not None:
         _write_run_outputs(out, config, runs)
+        remove_checkpoint(out)
     return 0
+
+
+def _print_seed_run(seed: int, result) -> None:
+    summary = result.summary()
+    passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
+    print(
+        f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
+        f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
+        f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
+    )
 
 
 def _write_run_outputs(out: Path, config: TeleopConfig, runs: list[SeedRun]) -> None:
     """``run --out``: the config, metrics, traces, trained models and plots of the run in ``out``."""
     written = write_run_outputs(out, config, runs)
     print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
+
+
+def _check_checkpointing(args: argparse.Namespace, config: TeleopConfig, seeds) -> None:
+    """``--checkpoint-every`` needs ``--out``, one seed, the sequential loop and a model that can be saved."""
+    if args.out is None:
+        raise ValueError("--checkpoint-every needs --out DIR, where the checkpoints are written")
+    if len(seeds) != 1:
+        raise ValueError(
+            f"--checkpoint-every runs one seed, got {len(seeds)}: run each seed in its own --out"
+        )
+    if config.loop.rate_hz is not None:
+        raise ValueError("--checkpoint-every needs the sequential loop (loop.rate_hz: null)")
+    if not hasattr(MODELS.get(config.model.kind), "save"):
+        raise ValueError(f"--checkpoint-every: a {config.model.kind!r} model has no file format")
+
+
+def _resume(args: argparse.Namespace) -> int:
+    """``run --resume DIR``: go on from the last checkpoint in DIR, then write the run's outputs there."""
+    if args.config or args.seeds or args.out or args.checkpoint_every:
+        raise ValueError("--resume DIR takes the config, seed and checkpoint interval of the run in DIR")
+    config, seed, every, state, model = read_checkpoint(args.resume)
+    print(f"resuming case '{config.name}', seed {seed}, from step {state.step} ({args.resume})")
+    checkpoint = checkpoints(args.resume, seed, every)
+    result, model = train_case(config, seed, checkpoint=checkpoint, resume=(state, model))
+    _print_seed_run(seed, result)
+    _write_run_outputs(args.resume, config, [SeedRun(seed, result, model)])
+    remove_checkpoint(args.resume)
+    return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -238,6 +287,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="a directory for the resolved config, metrics, per-step traces, trained models and plots",
     )
     run.add_argument("--force", action="store_true", help="with --out: replace the outputs of an earlier run")
+    run.add_argument(
+        "--checkpoint-every",
+        type=int,
+        metavar="N",
+        help="with --out: checkpoint the model and the loop every N training steps (one seed, sequential)",
+    )
+    run.add_argument(
+        "--resume", type=Path, metavar="DIR", help="go on from the last checkpoint of the run in DIR"
+    )
     run.set_defaults(run=_run)
     demo = commands.add_parser("demo", help="growing-sine demo: what SolarGP learns from a stream")
     defaults = GrowingSineConfig()

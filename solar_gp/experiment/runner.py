@@ -17,6 +17,7 @@ from ..local import SolarGP
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
 from ..teleop import TeleopResult, UpdateBudget, run_parallel_teleop, run_teleop
+from ..teleop.loop import Checkpoint, LoopState
 
 MODELS = {
     "solar": SolarGP,
@@ -181,8 +182,19 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     return train_case(config, seed, model)[0]
 
 
-def train_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> tuple[TeleopResult, Any]:
-    """:func:`run_case`, and the model it trained: ``(result, model)``."""
+def train_case(
+    config: TeleopConfig,
+    seed: int,
+    model: ModelConfig | None = None,
+    *,
+    checkpoint: Checkpoint | None = None,
+    resume: tuple[LoopState, Any] | None = None,
+) -> tuple[TeleopResult, Any]:
+    """:func:`run_case`, and the model it trained: ``(result, model)``.
+
+    :param checkpoint: checkpoints to write (the sequential loop only).
+    :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
+    """
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     if q0.shape != (robot.num_joints,):
@@ -190,7 +202,7 @@ def train_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None
     waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
     np.random.seed(seed)
     loop = config.loop
-    model = build_model(model or config.model, seed)
+    model = build_model(model or config.model, seed) if resume is None else resume[1]
     options = {
         "q0": q0,
         "rng": seed,
@@ -204,9 +216,20 @@ def train_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None
     }
     if loop.rate_hz is None:
         result = run_teleop(
-            model, robot, waypoints, train_every=loop.train_every, use_snapshot=loop.use_snapshot, **options
+            model,
+            robot,
+            waypoints,
+            train_every=loop.train_every,
+            use_snapshot=loop.use_snapshot,
+            checkpoint=checkpoint,
+            resume=None if resume is None else resume[0],
+            **options,
         )
         return result, model
+    if checkpoint is not None or resume is not None:
+        raise ValueError(
+            "checkpoints are written and resumed in the sequential loop only (loop.rate_hz: null)"
+        )
     if not loop.use_snapshot:
         raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
     budget = UpdateBudget(max_pairs=loop.max_batch, seconds=loop.update_budget)

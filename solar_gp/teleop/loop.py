@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import numbers
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,8 @@ from ..validation import as_count, as_matrix
 from .trainers import InProcessTrainer, TrainerError, UpdateReport
 
 __all__ = [
+    "Checkpoint",
+    "LoopState",
     "Sensor",
     "TeleopResult",
     "TeleopSetup",
@@ -163,6 +166,8 @@ def run_teleop(
     position_noise: float = 0.0,
     joint_noise_degrees: float = 0.0,
     rng: np.random.Generator | int | None = None,
+    checkpoint: Checkpoint | None = None,
+    resume: LoopState | None = None,
 ) -> TeleopResult:
     """Learn the inverse kinematics of ``robot`` online while it tracks ``waypoints``, sequentially.
 
@@ -190,6 +195,10 @@ def run_teleop(
         [deg]: the pair learned encodes ``q_t + N(0, joint_noise^2 I)``. The tracking error always uses
         the true pose ``FK(q_t)``.
     :param rng: numpy Generator or seed for the initial jitter, then the sensor noise.
+    :param checkpoint: write the loop's state and the model every so many training steps.
+    :param resume: go on from this checkpointed state; ``model`` is then the checkpoint's model and
+        every other argument as in the run that wrote it. The resumed run's result and model equal an
+        uninterrupted run's (timings apart).
     :returns: the run's :class:`TeleopResult`.
     """
     as_count(train_every, "train_every", minimum=1)
@@ -213,8 +222,52 @@ def run_teleop(
         train_every=train_every,
         use_snapshot=use_snapshot and callable(getattr(model, "snapshot", None)),
     )
-    result, _ = teleoperate(trainer, setup)
+    result, _ = teleoperate(trainer, setup, checkpoint=checkpoint, resume=resume)
     return result
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """Where a sequential run stands after ``step`` training steps, every pair so far learned: what a
+    checkpoint keeps beside the model (see docs/results.md).
+
+    :param step: the training steps done, S.
+    :param q: [n] the last joint command.
+    :param joint_commands: [S, n], ``predict_seconds`` [S] and ``num_models`` [S] of the steps done.
+    :param update_steps: the steps of the updates so far, and ``update_seconds`` their durations.
+    :param failed_update_steps: the steps of the failed updates so far.
+    :param new_model_steps: the steps of the updates that opened a model.
+    :param model_count: the model's ``num_models`` now.
+    :param rng_state: the state of the loop's generator (``bit_generator.state``).
+    """
+
+    step: int
+    q: np.ndarray
+    joint_commands: np.ndarray
+    predict_seconds: np.ndarray
+    num_models: np.ndarray
+    update_steps: tuple[int, ...]
+    update_seconds: tuple[float, ...]
+    failed_update_steps: tuple[int, ...]
+    new_model_steps: tuple[int, ...]
+    model_count: int
+    rng_state: dict
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """Checkpoints of a sequential run: after every ``every`` training steps (or the first step after
+    them with no pair waiting to be learned), ``write(state, model)``.
+
+    :param every: steps between checkpoints.
+    :param write: stores a :class:`LoopState` and the model (atomically: a run may be killed any time).
+    """
+
+    every: int
+    write: Callable[[LoopState, object], None]
+
+    def __post_init__(self) -> None:
+        as_count(self.every, "checkpoint every", minimum=1)
 
 
 @dataclass(frozen=True)
@@ -317,7 +370,13 @@ def prepare_run(
 
 
 def teleoperate(
-    trainer, setup: TeleopSetup, *, period: float | None = None, max_restarts: int = 0
+    trainer,
+    setup: TeleopSetup,
+    *,
+    period: float | None = None,
+    max_restarts: int = 0,
+    checkpoint: Checkpoint | None = None,
+    resume: LoopState | None = None,
 ) -> tuple[TeleopResult, object]:
     """The one teleoperation loop: run ``setup``'s passes, learning through ``trainer``.
 
@@ -337,6 +396,8 @@ def teleoperate(
     :param period: seconds between commands (each pass paced from its start), or None to run as fast
         as the trainer allows.
     :param max_restarts: how many times a dead trainer is restarted.
+    :param checkpoint: checkpoints to write during the training passes (a trainer with ``pending()``).
+    :param resume: a checkpointed state to go on from (with a trainer of the checkpoint's model).
     :returns: ``(result, model)``: the :class:`TeleopResult` and the trained model.
     """
     waypoints, robot = setup.waypoints, setup.robot
@@ -346,22 +407,41 @@ def teleoperate(
     num_models = np.empty(num_steps, dtype=int)
     tally = _Tally(setup.num_models)
     faults = _Faults(trainer, max_restarts)
-    q_current = setup.q0
-    step = 0
+    q_current, first = setup.q0, 0
+    num_train_steps = setup.num_train_passes * waypoints.shape[0]
+    if resume is not None:
+        q_current, first = _restore(
+            resume, setup, num_train_steps, joint_commands, predict_seconds, num_models
+        )
+        tally.restore(resume)
+    step = checkpointed = first
     with trainer:
         start = time.perf_counter()
-        for _ in range(setup.num_train_passes):
-            for x in waypoints:
-                predictor = faults.call(trainer.snapshot, step)
-                q_current, predict_seconds[step] = joint_command(predictor, setup, x, q_current)
-                joint_commands[step] = q_current
-                try:
-                    trainer.submit(*setup.sensor(q_current))
-                except TrainerError as err:  # the pair is kept: a restart resends it
-                    faults.recover(err, step)
-                num_models[step] = tally.account(trainer.reports, step)
-                step += 1
-                _pace(start, step, period)
+        for step in range(first, num_train_steps):
+            predictor = faults.call(trainer.snapshot, step)
+            x = waypoints[step % waypoints.shape[0]]
+            q_current, predict_seconds[step] = joint_command(predictor, setup, x, q_current)
+            joint_commands[step] = q_current
+            try:
+                trainer.submit(*setup.sensor(q_current))
+            except TrainerError as err:  # the pair is kept: a restart resends it
+                faults.recover(err, step)
+            num_models[step] = tally.account(trainer.reports, step)
+            _pace(start, step + 1 - first, period)
+            if checkpoint is not None and (step + 1) // checkpoint.every > checkpointed // checkpoint.every:
+                if not trainer.pending()[0].shape[0]:  # every pair so far learned
+                    checkpointed = step + 1
+                    state = LoopState(
+                        checkpointed,
+                        q_current.copy(),
+                        joint_commands[:checkpointed].copy(),
+                        predict_seconds[:checkpointed].copy(),
+                        num_models[:checkpointed].copy(),
+                        *tally.steps(),
+                        setup.sensor.rng.bit_generator.state,
+                    )
+                    checkpoint.write(state, trainer.model)
+        step = num_train_steps
         model = faults.call(trainer.close, max(step - 1, 0))
         if setup.num_train_passes:
             num_models[step - 1] = tally.account(trainer.reports, step - 1)
@@ -457,6 +537,23 @@ def check_flag(value, name: str) -> None:
         raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
+def _restore(state: LoopState, setup: TeleopSetup, num_train_steps: int, *arrays) -> tuple[np.ndarray, int]:
+    """Write a checkpoint's steps into the loop's ``arrays`` and its generator state into the sensor's;
+    the last joint command and the first step to run."""
+    if not 0 < state.step < num_train_steps:
+        raise ValueError(
+            f"the checkpoint is at step {state.step}, outside the {num_train_steps} training steps"
+        )
+    for array, saved in zip(arrays, (state.joint_commands, state.predict_seconds, state.num_models)):
+        if np.shape(saved) != (state.step, *array.shape[1:]):
+            raise ValueError(
+                f"a checkpoint array has shape {np.shape(saved)}, not {(state.step, *array.shape[1:])}"
+            )
+        array[: state.step] = saved
+    setup.sensor.rng.bit_generator.state = state.rng_state
+    return _check_start_pose(state.q, setup.robot), state.step
+
+
 class _Tally:
     """The loop's account of the trainer's reports: the steps of updates, failures and new models."""
 
@@ -490,6 +587,22 @@ class _Tally:
             self.num_models = report.num_models
         self._seen = len(reports)
         return self.num_models
+
+    def steps(self) -> tuple:
+        """The update steps and durations, failed-update and new-model steps, and the model count."""
+        return (
+            tuple(self.update_steps),
+            tuple(self.update_seconds),
+            tuple(self.failed_steps),
+            tuple(self.new_model_steps),
+            self.num_models,
+        )
+
+    def restore(self, state: LoopState) -> None:
+        """Take the account of a checkpoint (whose trainer's reports start afresh)."""
+        self.update_steps, self.update_seconds = list(state.update_steps), list(state.update_seconds)
+        self.failed_steps, self.new_model_steps = list(state.failed_update_steps), list(state.new_model_steps)
+        self.num_models = state.model_count
 
 
 class _Faults:
