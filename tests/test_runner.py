@@ -2,15 +2,22 @@
 the outputs of ``run --out``."""
 
 import csv
+import io
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from solar_gp import SolarGP, cli
-from solar_gp.experiment.config import load_config
+from solar_gp.experiment.config import load_config, to_mapping
 from solar_gp.experiment.outputs import METRICS, SeedRun, prepare_directory, write_run_outputs
 from solar_gp.experiment.runner import (
     LoopConfig,
@@ -23,6 +30,7 @@ from solar_gp.experiment.runner import (
     shrunk,
     train_case,
 )
+from solar_gp.teleop.loop import Checkpoint
 
 CONFIGS = sorted((Path(__file__).resolve().parent.parent / "configs" / "table1").glob("*.yaml"))
 LARGER = sorted((Path(__file__).resolve().parent.parent / "configs").glob("larger_*.yaml"))
@@ -215,3 +223,98 @@ def test_run_outputs_of_a_model_without_a_file_format(tmp_path, caplog):
     assert "model_seed0.npz" not in {path.name for path in written}
     assert json.loads((tmp_path / "metrics.json").read_text())["seeds"][0]["model_file"] is None
     assert "cannot be saved" in caplog.text
+
+
+# ------------------------------------------------------------------------------ checkpoints and resuming
+
+
+def resumable_case():
+    """A short sequential case that opens several local models (w_gen 0.999)."""
+    case = shrunk(TeleopConfig(), num_points=20, max_iters=10, num_train_passes=2)
+    return replace(case, model=replace(case.model, params={**case.model.params, "w_gen": 0.999}))
+
+
+def test_a_run_resumed_from_each_checkpoint_equals_the_uninterrupted_run(tmp_path):
+    case = resumable_case()
+    states = []
+    checkpoint = Checkpoint(7, lambda state, model: states.append((state, round_trip(model))))
+    whole, model = train_case(case, 0, checkpoint=checkpoint)
+    steps = [state.step for state, _ in states]
+    assert steps == [10, 20, 30, 40], "a checkpoint waits for the update that learns every pair so far"
+    X = whole.reached[:6]
+    for state, saved in states:
+        resumed, trained = train_case(case, 0, resume=(state, saved))
+        np.testing.assert_array_equal(resumed.errors, whole.errors)
+        np.testing.assert_array_equal(resumed.joint_commands, whole.joint_commands)
+        np.testing.assert_array_equal(resumed.update_steps, whole.update_steps)
+        np.testing.assert_array_equal(resumed.new_model_steps, whole.new_model_steps)
+        assert trained.num_models == model.num_models > 1
+        for got, want in zip(trained.predict(X), model.predict(X)):
+            np.testing.assert_array_equal(got, want)
+    with pytest.raises(ValueError, match="at step 41, outside the 40 training steps"):
+        train_case(case, 0, resume=(replace(states[0][0], step=41), states[0][1]))
+
+
+def round_trip(model):
+    buffer = io.BytesIO()
+    model.save(buffer)
+    buffer.seek(0)
+    return type(model).load(buffer)
+
+
+def test_checkpointing_needs_one_seed_an_out_dir_and_a_model_with_a_file(tmp_path, capsys):
+    config = tmp_path / "case.yaml"
+    config.write_text(yaml.safe_dump({"model": {"kind": "exact_gp", "params": {}}}))
+    for argv, message in [
+        (["--checkpoint-every", "5"], "needs --out DIR"),
+        (["--checkpoint-every", "5", "--out", str(tmp_path / "a"), "--seeds", "0", "1"], "runs one seed"),
+        (
+            ["--config", str(config), "--checkpoint-every", "5", "--out", str(tmp_path / "b")],
+            "no file format",
+        ),
+        (["--resume", str(tmp_path / "c"), "--seeds", "0"], "takes the config, seed"),
+        (["--resume", str(tmp_path)], "holds no checkpoint"),
+    ]:
+        with pytest.raises(SystemExit):
+            cli.main(["run", *argv])
+        assert message in capsys.readouterr().err, argv
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SIGKILL")
+def test_a_run_killed_and_resumed_ends_as_an_uninterrupted_run(tmp_path):
+    case = replace(resumable_case(), name="resumable", seeds=(0,))
+    config = tmp_path / "case.yaml"
+    config.write_text(yaml.safe_dump(json.loads(json.dumps(to_mapping(case)))))
+    env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])}
+    solar_gp = [sys.executable, "-m", "solar_gp.cli", "run"]
+
+    def run(*argv, **kwargs):
+        return subprocess.run(
+            [*solar_gp, *argv], env=env, capture_output=True, text=True, timeout=300, **kwargs
+        )
+
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    assert run("--config", str(config), "--out", str(whole), "--checkpoint-every", "10").returncode == 0
+    assert not (whole / "checkpoint").exists(), "a finished run removes its checkpoint"
+    child = subprocess.Popen(
+        [*solar_gp, "--config", str(config), "--out", str(killed), "--checkpoint-every", "10"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 240
+    while not (killed / "checkpoint" / "checkpoint.json").exists():
+        assert child.poll() is None and time.monotonic() < deadline, "no checkpoint before the run ended"
+        time.sleep(0.01)
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    assert not (killed / "metrics.json").exists(), "the run was killed before it finished"
+    resumed = run("--resume", str(killed))
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resuming case 'resumable', seed 0, from step" in resumed.stdout
+    assert (killed / "trace_seed0.csv").read_text() == (whole / "trace_seed0.csv").read_text()
+    a, b = (SolarGP.load(path / "model_seed0.npz") for path in (whole, killed))
+    assert a.num_models == b.num_models
+    X = np.random.default_rng(0).uniform(0.2, 0.6, size=(5, 2))
+    for got, want in zip(b.predict(X), a.predict(X)):
+        np.testing.assert_array_equal(got, want)

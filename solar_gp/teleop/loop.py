@@ -540,7 +540,7 @@ def check_flag(value, name: str) -> None:
 def _restore(state: LoopState, setup: TeleopSetup, num_train_steps: int, *arrays) -> tuple[np.ndarray, int]:
     """Write a checkpoint's steps into the loop's ``arrays`` and its generator state into the sensor's;
     the last joint command and the first step to run."""
-    if not 0 < state.step < num_train_steps:
+    if not 0 < state.step <= num_train_steps:
         raise ValueError(
             f"the checkpoint is at step {state.step}, outside the {num_train_steps} training steps"
         )
