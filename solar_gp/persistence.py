@@ -197,19 +197,24 @@ class _Reader:
     @classmethod
     def open(cls, file, source: str) -> _Reader:
         try:
-            with np.load(file, allow_pickle=False) as archive:
-                names = list(archive.files)
-                if METADATA not in names:
-                    raise ValueError(f"{source}: not a {FORMAT_NAME} file (no {METADATA!r} entry)")
-                contents = {name: archive[name] for name in names}
-        except AttributeError:
-            raise ValueError(f"{source}: not a {FORMAT_NAME} file (a single .npy array, not .npz)") from None
-        except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+            archive = np.load(file, allow_pickle=False)
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as err:
+            raise ValueError(f"{source}: cannot be read ({err})") from None
+        except (zipfile.BadZipFile, EOFError, OSError) as err:
             raise ValueError(f"{source}: truncated or corrupted file ({err})") from None
-        except ValueError as err:
-            if str(err).startswith(source):
-                raise
+        except ValueError as err:  # neither .npz nor .npy: a pickle, text, ...
             raise ValueError(f"{source}: not a {FORMAT_NAME} file ({err})") from None
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise ValueError(f"{source}: not a {FORMAT_NAME} file (a single .npy array, not .npz)")
+        with archive:
+            if METADATA not in archive.files:
+                raise ValueError(f"{source}: not a {FORMAT_NAME} file (no {METADATA!r} entry)")
+            try:
+                contents = {name: archive[name] for name in archive.files}
+            except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+                raise ValueError(f"{source}: truncated or corrupted file ({err})") from None
+            except ValueError as err:  # an object array: pickled data
+                raise ValueError(f"{source}: not a {FORMAT_NAME} file ({err})") from None
         metadata = cls._metadata(contents.pop(METADATA), source)
         described = _field(metadata, "arrays", dict, source)
         if set(described) != set(contents):

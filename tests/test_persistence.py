@@ -299,6 +299,18 @@ def test_loading_never_runs_code_from_the_file(saved, tmp_path):
     assert not marker.exists()
 
 
+def test_a_missing_file_a_directory_and_a_single_array_are_refused(tmp_path):
+    with pytest.raises(ValueError, match=r"missing\.npz: cannot be read"):
+        SolarGP.load(tmp_path / "missing.npz")
+    with pytest.raises(ValueError, match="cannot be read"):
+        SolarGP.load(tmp_path)
+    single = tmp_path / "single.npz"
+    with single.open("wb") as handle:
+        np.save(handle, np.zeros(3))
+    with pytest.raises(ValueError, match=r"single\.npz: not a solar_gp model file \(a single \.npy array"):
+        SolarGP.load(single)
+
+
 def test_a_bytes_object_is_named_in_the_error():
     with pytest.raises(ValueError, match="<BytesIO>: truncated or corrupted|<BytesIO>: not a solar_gp"):
         SolarGP.load(io.BytesIO(b"PK\x03\x04 not really a zip"))
