@@ -193,7 +193,7 @@ def test_run_outputs_hold_config_metrics_traces_model_and_plots(trained_tiny, tm
 
 def test_run_out_refuses_a_non_empty_directory_without_force(trained_tiny, tmp_path, monkeypatch, capsys):
     case, trained = trained_tiny
-    monkeypatch.setattr(cli, "train_case", lambda config, seed: trained)
+    monkeypatch.setattr(cli, "train_case", lambda config, seed, **options: trained)
     out = tmp_path / "run"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
