@@ -132,7 +132,11 @@ def read_checkpoint(out: Path) -> tuple[TeleopConfig, int, int, LoopState, objec
     if not path.is_file():
         raise ValueError(f"{out} holds no checkpoint ({path} is missing): nothing to resume")
     config = load_config(TeleopConfig, out / "config.yaml")
-    model_class = MODELS[config.model.kind]
+    model_class = MODELS.get(config.model.kind)
+    if not hasattr(model_class, "load"):
+        raise ValueError(
+            f"{out / 'config.yaml'}: a {config.model.kind!r} model has no file format to resume from"
+        )
     try:
         document = json.loads(path.read_text())
         state = _state_of(document["state"])
