@@ -9,7 +9,7 @@ their median duration, and the median cost of the model checkpoint the trainer s
 snapshot (pickling time in the trainer process, size).
 
     python scripts/bench_lag.py [--factors 1 2 4 8] [--seeds 0] [--num-points 400] [--passes 3]
-        [--mode budget none] [--max-pairs 25] [--budget-seconds 0.5]
+        [--mode budget none] [--max-pairs 25] [--budget-seconds 0.5] [--min-iters 1]
 """
 
 import argparse
@@ -64,8 +64,9 @@ def main():
     parser.add_argument("--num-points", type=int, default=None, help="waypoints per pass (the config's)")
     parser.add_argument("--passes", type=int, default=None, help="training passes (the config's)")
     parser.add_argument("--mode", nargs="+", choices=["budget", "none"], default=["budget", "none"])
-    parser.add_argument("--max-pairs", type=int, default=25)
-    parser.add_argument("--budget-seconds", type=float, default=0.5)
+    parser.add_argument("--max-pairs", type=int, default=25, help="pairs per update at most (0: no cap)")
+    parser.add_argument("--budget-seconds", type=float, default=0.5, help="update duration target (0: none)")
+    parser.add_argument("--min-iters", type=int, default=1, help="the fewest iterations an update is allowed")
     args = parser.parse_args()
     case = load_config(TeleopConfig, args.config)
     if args.num_points is not None:
@@ -73,12 +74,15 @@ def main():
     if args.passes is not None:
         case = replace(case, loop=replace(case.loop, num_train_passes=args.passes))
     budgets = {
-        "budget": UpdateBudget(max_pairs=args.max_pairs, seconds=args.budget_seconds),
+        "budget": UpdateBudget(
+            max_pairs=args.max_pairs or None, seconds=args.budget_seconds or None, min_iters=args.min_iters
+        ),
         "none": None,
     }
     print(
         f"{case.name}: {case.trajectory.num_points} waypoints x {case.loop.num_train_passes} training passes "
-        f"at {case.loop.rate_hz:g} Hz; budget = {args.max_pairs} pairs, {args.budget_seconds:g} s per update"
+        f"at {case.loop.rate_hz:g} Hz; budget = {args.max_pairs} pairs, {args.budget_seconds:g} s per "
+        f"update, min_iters {args.min_iters} (0: no bound)"
     )
     print(
         f"{'mode':>6s} {'slowdown':>8s} {'seed':>4s} {'frozen [mm]':>11s} {'last train [mm]':>15s} "

@@ -92,6 +92,7 @@ class Trainer:
         self._context = multiprocessing.get_context(start_method)
         self._snapshot = predictor_of(model)
         self._checkpoint = pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+        self._first_model = model  # the first process starts from the model itself (no unpickling)
         self._pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._num_submitted = 0
         self.model = None
@@ -213,7 +214,9 @@ class Trainer:
         self._closed = True
 
     def _start(self) -> None:
-        """Start a process from the checkpoint, with the pending pairs."""
+        """Start a process from the checkpoint (the model itself at first), with the pending pairs."""
+        source = self._checkpoint if self._first_model is None else self._first_model
+        self._first_model = None
         indices = np.array(sorted(self._pending), dtype=int)
         X, Y = self.pending()
         self._inbox = self._context.Queue()
@@ -222,7 +225,7 @@ class Trainer:
         self._process = self._context.Process(
             target=_train,
             args=(
-                self._checkpoint,
+                source,
                 (indices, X, Y),
                 self._inbox,
                 writer,
@@ -289,14 +292,18 @@ class Trainer:
         raise TrainerError(message)
 
 
-def _train(checkpoint: bytes, pending, inbox, outbox, min_batch: int, budget, slowdown: float) -> None:
+def _train(source, pending, inbox, outbox, min_batch: int, budget, slowdown: float) -> None:
     """The trainer process: learn batches of at least ``min_batch`` pairs until told to stop.
+
+    ``source`` is the model, or a checkpoint of it (its pickle); ``pending`` the pairs to learn first,
+    ``(indices [P], X [P, d], Y [P, R])``.
 
     Messages out: ``("update", (report, snapshot, checkpoint))`` after each update (``None, None`` for
     a failed one), ``("finished", None)`` after the stop, ``("error", traceback)`` on a crash.
     """
     try:
-        learner = Learner(pickle.loads(checkpoint), budget=budget, slowdown=slowdown)
+        model = pickle.loads(source) if isinstance(source, bytes) else source
+        learner = Learner(model, budget=budget, slowdown=slowdown)
         if pending[0].size:
             learner.add(*pending)
         stopping = waiting = False
