@@ -10,12 +10,14 @@ from __future__ import annotations
 import inspect
 import logging
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
 from ..robots.trajectories import make_trajectory
-from ..teleop import TeleopResult, run_parallel_teleop, run_teleop
+from ..teleop import TeleopResult, UpdateBudget, run_parallel_teleop, run_teleop
+from ..teleop.loop import Checkpoint, LoopState
 from .config import (
     MODELS,
     LoopConfig,
@@ -38,6 +40,7 @@ __all__ = [
     "build_robot",
     "build_waypoints",
     "run_case",
+    "train_case",
     "shrunk",
 ]
 
@@ -90,6 +93,22 @@ def build_model(config: ModelConfig, seed: int):
 def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> TeleopResult:
     """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline); in the
     sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set."""
+    return train_case(config, seed, model)[0]
+
+
+def train_case(
+    config: TeleopConfig,
+    seed: int,
+    model: ModelConfig | None = None,
+    *,
+    checkpoint: Checkpoint | None = None,
+    resume: tuple[LoopState, Any] | None = None,
+) -> tuple[TeleopResult, Any]:
+    """:func:`run_case`, and the model it trained: ``(result, model)``.
+
+    :param checkpoint: checkpoints to write (the sequential loop only).
+    :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
+    """
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     if q0.shape != (robot.num_joints,):
@@ -98,7 +117,7 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
     loop = config.loop
-    model = build_model(model or config.model, seed)
+    model = build_model(model or config.model, seed) if resume is None else resume[1]
     options = {
         "q0": q0,
         "rng": seed,
@@ -107,17 +126,38 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
         "num_train_passes": loop.num_train_passes,
         "frozen_pass": loop.frozen_pass,
         "lowpass_coefficient": loop.lowpass_coefficient,
+        "position_noise": loop.position_noise,
+        "joint_noise_degrees": loop.joint_noise_degrees,
     }
     if loop.rate_hz is None:
-        return run_teleop(
-            model, robot, waypoints, train_every=loop.train_every, use_snapshot=loop.use_snapshot, **options
+        result = run_teleop(
+            model,
+            robot,
+            waypoints,
+            train_every=loop.train_every,
+            use_snapshot=loop.use_snapshot,
+            checkpoint=checkpoint,
+            resume=None if resume is None else resume[0],
+            **options,
+        )
+        return result, model
+    if checkpoint is not None or resume is not None:
+        raise ValueError(
+            "checkpoints are written and resumed in the sequential loop only (loop.rate_hz: null)"
         )
     if not loop.use_snapshot:
         raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
-    result, _ = run_parallel_teleop(
-        model, robot, waypoints, rate_hz=loop.rate_hz, min_batch=loop.train_every, **options
+    budget = UpdateBudget(max_pairs=loop.max_batch, seconds=loop.update_budget)
+    return run_parallel_teleop(
+        model,
+        robot,
+        waypoints,
+        rate_hz=loop.rate_hz,
+        min_batch=loop.train_every,
+        budget=budget,
+        max_restarts=loop.max_restarts,
+        **options,
     )
-    return result
 
 
 def _warn_out_of_reach(name: str, robot, waypoints: np.ndarray) -> None:

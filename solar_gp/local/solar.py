@@ -158,12 +158,16 @@ class SolarGP:
     # ------------------------------------------------------------------ learning
 
     @single_threaded
-    def initialize(self, X, Y) -> None:
+    def initialize(self, X, Y, *, reset: bool = False) -> None:
         """Train the first sparse GP on the initial pairs (§III-1): it seeds the base and first local model.
 
         :param X: [N, d] initial inputs (e.g. end-effector positions of jittered joints).
         :param Y: [N, R] initial outputs.
+        :param reset: allow re-initialising a trained model, which discards everything it learned.
+        :raises ValueError: if the model is already initialised and ``reset`` is False.
         """
+        if self.is_initialized and not reset:
+            raise ValueError("the model is already initialised: pass reset=True to discard what it learned")
         X = as_matrix(X, "X")
         Y = as_matrix(Y, "Y")
         matching_rows(X, Y)
@@ -295,6 +299,27 @@ class SolarGP:
         return mixture_rule(self.weighting, self.W, self.w_gen)
 
     # ------------------------------------------------------------------ state
+
+    def save(self, file) -> None:
+        """Write the settings and the learned state to ``file``, a path or a binary file object.
+
+        A loaded model predicts exactly as this one and, given the same data, updates to the same
+        model (see docs/file-format.md).
+        """
+        from ..persistence import save
+
+        save(self, file)
+
+    @classmethod
+    def load(cls, file) -> SolarGP:
+        """The model saved in ``file`` (a path or a binary file object) by :meth:`save`.
+
+        :raises ValueError: naming the file, if it is truncated, corrupted, of another format version
+            or kind, or altered.
+        """
+        from ..persistence import load
+
+        return load(file, cls)
 
     def _require_state(self) -> _State:
         if self._state is None:
