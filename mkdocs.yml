@@ -21,6 +21,9 @@ nav:
   - Design: design.md
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md
+  - Runtime: runtime.md
+  - File format: file-format.md
+  - Results and runs: results.md
   - API:
       - "solar_gp.gp": api/gp.md
       - "solar_gp.local": api/local.md
