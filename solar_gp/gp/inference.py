@@ -1,8 +1,10 @@
-"""The collapsed streaming VFE bound of Bui, Nguyen & Turner (2017), as a stateless inference function.
+"""The collapsed streaming VFE bound of Bui, Nguyen & Turner (2017): its algebra and GPy's inference.
 
-``streaming_vfe(kern, X, Y, Z, likelihood, prior)`` returns GPy's triple (posterior, log marginal
-likelihood bound, gradient dict) plus the pieces needed to hand the posterior on. Notation (MATHS.md):
-``a`` old inducing inputs (from ``prior``), ``b`` the new inducing inputs ``Z``, ``f`` the batch ``X``.
+:func:`evaluate_bound` is the bound as a function of the kernel matrices and the noise variance, with
+its gradients with respect to each; :class:`StreamingVFE` is GPy's inference object around it, with
+GPy's contract: ``inference(kern, X, Z, likelihood, Y, ...)`` returns the posterior, the bound and a
+dict of gradients. Notation (docs/maths.md): ``a`` old inducing inputs (from ``prior``), ``b`` the new
+inducing inputs ``Z``, ``f`` the batch ``X``.
 
     Phi = Kbf Kfb / s2 + Kba Delta Kab      T = Kbb + Phi      c = Kbf Y / s2 + Kba eta
     alpha = T^-1 c                          D = Lb^-1 T Lb^-T = I + Lb^-1 Phi Lb^-T
@@ -35,14 +37,6 @@ from .streaming import StreamingPrior
 _LOG_2PI = np.log(2.0 * np.pi)
 
 
-class Handoff(NamedTuple):
-    """What the finished model passes on: its posterior as natural parameters at Z (MATHS.md)."""
-
-    Kbb: np.ndarray  # [M_b, M_b]  K(Z, Z) + jitter I, the next model's Kaa
-    Delta: np.ndarray  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1, PSD by construction
-    eta: np.ndarray  # [M_b, R]  Kbb^-1 c
-
-
 class KernelLayout(NamedTuple):
     """Where the blocks of one bound evaluation sit in the stacked kernel inputs ``U``.
 
@@ -73,6 +67,17 @@ class KernelLayout(NamedTuple):
         K = kern.K(self.U)
         return K[:M, :M], K[:Mb, M:], np.diagonal(K[M:, M:]).copy()
 
+    def inducing_gradient(
+        self, dL_dKbb: np.ndarray, dL_dKba: np.ndarray, dL_dKaa: np.ndarray
+    ) -> np.ndarray:
+        """The blocks' gradients as one [M_b + M_a, M_b + M_a] gradient of ``K(U)``, Kab's place zero."""
+        M, Mb = self.num_inducing, self.num_new
+        dL_dKuu = np.zeros((M, M))
+        dL_dKuu[:Mb, :Mb] = dL_dKbb
+        dL_dKuu[:Mb, Mb:] = dL_dKba
+        dL_dKuu[Mb:, Mb:] = dL_dKaa
+        return dL_dKuu
+
     def gradients(
         self, kern, X: np.ndarray, dL_dKuu: np.ndarray, dL_dKbf: np.ndarray, dL_dKdiag: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -99,43 +104,80 @@ class KernelLayout(NamedTuple):
         return kern_gradient, Z_gradient
 
 
-def streaming_vfe(
-    kern, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, likelihood, prior: StreamingPrior | None = None
-):
-    """The streaming VFE bound, its posterior and its gradients.
+class StreamingPosterior(Posterior):
+    """GPy's posterior over f(Z) (Woodbury form), with the same posterior as natural parameters at Z.
 
-    :param kern: a GPy kernel (current hyperparameters).
-    :param X: [N, d] new inputs (N may be 0 when ``prior`` is given).
-    :param Y: [N, R] new outputs.
-    :param Z: [M_b, d] new inducing inputs.
-    :param likelihood: a ``GPy.likelihoods.Gaussian``.
-    :param prior: the old posterior summary, or None for the first batch.
-    :returns: ``(posterior, log_marginal, grad_dict, handoff)``; ``grad_dict`` holds ``dL_dKuu`` (for
-        ``K(U)``, ``U = [Z; Z_a]``, or ``U = Z`` with no old inducing inputs), ``dL_dKbf``, ``dL_dKdiag``,
-        ``dL_dthetaL`` and the ``layout`` (:class:`KernelLayout`) the kernel was evaluated with, which
-        routes the gradients back.
+    ``Delta = Kbb^-1 Phi Kbb^-1`` [M_b, M_b] (PSD by construction) and ``eta = Kbb^-1 c`` [M_b, R] are
+    what the next streaming model needs (docs/maths.md, handing the posterior on).
+    """
+
+    def __init__(self, *, woodbury_inv, woodbury_vector, K, K_chol, Delta, eta):
+        super().__init__(woodbury_inv=woodbury_inv, woodbury_vector=woodbury_vector, K=K, K_chol=K_chol)
+        self.Delta = Delta
+        self.eta = eta
+
+    def streaming_prior(self, Z: np.ndarray) -> StreamingPrior:
+        """This posterior at the inducing inputs Z [M_b, d], frozen for the next batch."""
+        return StreamingPrior(Z=Z, Kaa=self._K, Delta=self.Delta, eta=self.eta)
+
+
+class Bound(NamedTuple):
+    """The bound at given kernel matrices: its value, its gradients and the posterior it implies."""
+
+    log_marginal: float
+    dL_dKbb: np.ndarray  # [M_b, M_b]  symmetric
+    dL_dKbf: np.ndarray  # [M_b, N]
+    dL_dKba: np.ndarray  # [M_b, M_a]
+    dL_dKaa: np.ndarray  # [M_a, M_a]  current hyperparameters
+    dL_dKdiag: np.ndarray  # [N]  diag K(X, X)
+    dL_ds2: float  # the noise variance
+    posterior: StreamingPosterior
+
+
+def evaluate_bound(
+    Y: np.ndarray,
+    noise_variance: float,
+    Kbb: np.ndarray,
+    Kbf: np.ndarray,
+    Kff_diag: np.ndarray,
+    *,
+    prior: StreamingPrior | None = None,
+    Kba: np.ndarray | None = None,
+    Kaa: np.ndarray | None = None,
+) -> Bound:
+    """The streaming VFE bound and its gradients with respect to each kernel matrix and the noise.
+
+    The one implementation of the bound's algebra: :class:`StreamingVFE` (GPy's kernels) and
+    :mod:`solar_gp.gp.lean` (kernels in numpy) both call it.
+
+    :param Y: [N, R] new outputs (N may be 0 when ``prior`` is given).
+    :param noise_variance: s2, the Gaussian noise variance.
+    :param Kbb: [M_b, M_b] K(Z, Z), without jitter (added here).
+    :param Kbf: [M_b, N] K(Z, X).
+    :param Kff_diag: [N] diag K(X, X).
+    :param prior: the old posterior, or None for the first batch (Titsias' bound).
+    :param Kba: [M_b, M_a] K(Z, Z_a), with a prior that has inducing inputs.
+    :param Kaa: [M_a, M_a] K(Z_a, Z_a) under the current hyperparameters, without jitter.
     """
     N, R = Y.shape
-    s2 = likelihood.variance.item()
+    s2 = noise_variance
     has_old = prior is not None and prior.num_inducing > 0
+    M = Kbb.shape[0]
+    M_a = prior.num_inducing if has_old else 0
 
-    M = Z.shape[0]
-    layout = KernelLayout.of(X, Z, prior)
-    Kuu, Kbf, Kff_diag = layout.blocks(kern, X)  # [M_b + M_a]^2, [M_b, N], [N]
-    Kbb = linalg.add_jitter(Kuu[:M, :M])  # [M_b, M_b]
+    Kbb = linalg.add_jitter(Kbb)
     Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")
     A = linalg.solve_lower(Lb, Kbf)  # [M_b, N]
-    Phi_w = A @ A.T / s2  # [M_b, M_b]  Lb^-1 Phi Lb^-T
+    Phi_whitened = A @ A.T / s2  # [M_b, M_b]  Lb^-1 Phi Lb^-T
     c = Kbf @ Y / s2  # [M_b, R]
     if has_old:
-        Kba = Kuu[:M, M:]  # [M_b, M_a]
-        Kaa = linalg.add_jitter(Kuu[M:, M:])  # [M_a, M_a]  current hyperparameters
+        Kaa = linalg.add_jitter(Kaa)
         P = linalg.solve_lower(Lb, Kba)  # [M_b, M_a]
-        PDP = P @ prior.Delta @ P.T  # [M_b, M_b]  Lb^-1 Kba Delta Kab Lb^-T
-        Phi_w = Phi_w + PDP
+        old_whitened = P @ prior.Delta @ P.T  # [M_b, M_b]  Lb^-1 Kba Delta Kab Lb^-T
+        Phi_whitened = Phi_whitened + old_whitened
         c = c + Kba @ prior.eta
-    Phi_w = linalg.symmetrize(Phi_w)
-    LD = linalg.cholesky(np.eye(M) + Phi_w, "D = I + Lb^-1 Phi Lb^-T")
+    Phi_whitened = linalg.symmetrize(Phi_whitened)
+    LD = linalg.cholesky(np.eye(M) + Phi_whitened, "D = I + Lb^-1 Phi Lb^-T")
     v = linalg.solve_lower(LD, linalg.solve_lower(Lb, c))  # [M_b, R]
     alpha = linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(LD, v))  # [M_b, R]  T^-1 c
 
@@ -148,43 +190,87 @@ def streaming_vfe(
         - 0.5 * R * trace_Kff_minus_Qff / s2
     )
     if has_old:
-        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * Kaa)) - float(np.trace(PDP)))
+        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * Kaa)) - float(np.trace(old_whitened)))
         log_marginal += prior.constant
 
     Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
     T_inv = linalg.cho_inverse(Lb @ LD)  # [M_b, M_b]  Lb LD is the Cholesky factor of T
     Delta_next = linalg.symmetrize(
-        linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(Lb, Phi_w).T)
+        linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(Lb, Phi_whitened).T)
     )  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1
 
     G = -0.5 * R * T_inv - 0.5 * alpha @ alpha.T  # dL/dT
     H = 2.0 * G + R * Kbb_inv
     residual = Y - Kbf.T @ alpha  # [N, R]
     trace_Tinv_KbfKfb = float(np.sum(linalg.solve_lower(LD, A) ** 2))
-    dL_dKuu = np.zeros_like(Kuu)
-    dL_dKuu[:M, :M] = linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next)
     if has_old:
-        dL_dKuu[:M, M:] = H @ Kba @ prior.Delta + alpha @ prior.eta.T  # dL/dKba
-        dL_dKuu[M:, M:] = -0.5 * R * prior.Delta  # dL/dKaa
-    grad_dict = {
-        "dL_dKuu": dL_dKuu,
-        "dL_dKbf": (H @ Kbf + alpha @ Y.T) / s2,
-        "dL_dKdiag": np.full(N, -0.5 * R / s2),
-        "dL_dthetaL": -0.5 * N * R / s2
-        + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
-        "layout": layout,
-    }
-
-    posterior = Posterior(
-        woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv), woodbury_vector=alpha, K=Kbb, K_chol=Lb
+        dL_dKba = H @ Kba @ prior.Delta + alpha @ prior.eta.T
+        dL_dKaa = -0.5 * R * prior.Delta
+    else:
+        dL_dKba, dL_dKaa = np.zeros((M, 0)), np.zeros((0, 0))
+    posterior = StreamingPosterior(
+        woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv),
+        woodbury_vector=alpha,
+        K=Kbb,
+        K_chol=Lb,
+        Delta=Delta_next,
+        eta=linalg.cho_solve(Lb, c),
     )
-    handoff = Handoff(Kbb=Kbb, Delta=Delta_next, eta=linalg.cho_solve(Lb, c))
-    return posterior, log_marginal, grad_dict, handoff
+    return Bound(
+        log_marginal=log_marginal,
+        dL_dKbb=linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next),
+        dL_dKbf=(H @ Kbf + alpha @ Y.T) / s2,
+        dL_dKba=dL_dKba,
+        dL_dKaa=dL_dKaa,
+        dL_dKdiag=np.full(N, -0.5 * R / s2),
+        dL_ds2=-0.5 * N * R / s2
+        + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
+        posterior=posterior,
+    )
 
 
 class StreamingVFE(LatentFunctionInference):
-    """GPy inference object for :class:`~solar_gp.OSGPR`: calls :func:`streaming_vfe`."""
+    """GPy inference for :class:`~solar_gp.OSGPR`: the streaming VFE bound with GPy's kernel calls."""
 
-    def inference(self, kern, X, Y, Z, likelihood, prior=None):
-        """See :func:`streaming_vfe`."""
-        return streaming_vfe(kern, X, Y, Z, likelihood, prior)
+    def inference(self, kern, X, Z, likelihood, Y, Y_metadata=None, *, prior=None, layout=None):
+        """The posterior, the bound and its gradients, as GPy's inference methods return them.
+
+        :param kern: a GPy kernel (current hyperparameters).
+        :param X: [N, d] new inputs (N may be 0 when ``prior`` is given).
+        :param Z: [M_b, d] new inducing inputs.
+        :param likelihood: a ``GPy.likelihoods.Gaussian``.
+        :param Y: [N, R] new outputs.
+        :param Y_metadata: unused (GPy's signature).
+        :param prior: the old posterior summary, or None for the first batch.
+        :param layout: the :class:`KernelLayout` to evaluate the kernel with; ``KernelLayout.of(X, Z,
+            prior)`` by default. The model keeps it to route the gradients back.
+        :returns: ``(posterior, log_marginal, grad_dict)``: a :class:`StreamingPosterior`, the bound, and
+            the bound's gradients ``dL_dKbb``, ``dL_dKbf``, ``dL_dKba``, ``dL_dKaa``, ``dL_dKdiag``
+            (see :class:`Bound`) and ``dL_dthetaL`` (the noise variance).
+        """
+        layout = KernelLayout.of(X, Z, prior) if layout is None else layout
+        Kuu, Kbf, Kff_diag = layout.blocks(kern, X)
+        M = layout.num_new
+        bound = evaluate_bound(
+            Y,
+            likelihood.variance.item(),
+            Kuu[:M, :M],
+            Kbf,
+            Kff_diag,
+            prior=prior,
+            Kba=Kuu[:M, M:],
+            Kaa=Kuu[M:, M:],
+        )
+        return bound.posterior, bound.log_marginal, gradient_dict(bound)
+
+
+def gradient_dict(bound: Bound) -> dict[str, np.ndarray | float]:
+    """The bound's gradients under GPy's ``grad_dict`` names (the noise variance's is ``dL_dthetaL``)."""
+    return {
+        "dL_dKbb": bound.dL_dKbb,
+        "dL_dKbf": bound.dL_dKbf,
+        "dL_dKba": bound.dL_dKba,
+        "dL_dKaa": bound.dL_dKaa,
+        "dL_dKdiag": bound.dL_dKdiag,
+        "dL_dthetaL": bound.dL_ds2,
+    }

@@ -7,7 +7,8 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .inference import StreamingVFE
+from .inference import KernelLayout, StreamingVFE
+from .lean import Evaluation, LeanLBFGSB, lean_path_unsupported
 from .linalg import single_threaded
 from .streaming import StreamingPrior
 
@@ -54,28 +55,51 @@ class OSGPR(SparseGP):
                 f"likelihood must be a GPy.likelihoods.Gaussian, got {type(likelihood).__name__}"
             )
         self.prior = prior
+        self._precomputed = None
         super().__init__(X, Y, Z, kernel, likelihood, inference_method=StreamingVFE(), name=name)
 
     def parameters_changed(self):
         """Rebuild the bound, the GPy posterior (all prediction caches) and the gradients."""
-        self.posterior, self._log_marginal_likelihood, self.grad_dict, self._handoff = (
-            self.inference_method.inference(
-                self.kern, self.X, self.Y, self.Z.values, self.likelihood, self.prior
-            )
+        precomputed, self._precomputed = self._precomputed, None
+        if precomputed is not None and np.array_equal(precomputed.parameters, self.param_array):
+            self.posterior, self._log_marginal_likelihood, self.grad_dict = precomputed.result
+            self.gradient = precomputed.gradient
+            return
+        self._kernel_layout = KernelLayout.of(self.X, self.Z.values, self.prior)
+        self.posterior, self._log_marginal_likelihood, self.grad_dict = self.inference_method.inference(
+            self.kern, self.X, self.Z.values, self.likelihood, self.Y, prior=self.prior, layout=self._kernel_layout
         )
         self._update_gradients()
 
     def _update_gradients(self):
         """Route the bound's gradients to the kernel, Z and the noise through the bound's kernel layout."""
-        g = self.grad_dict
+        g, layout = self.grad_dict, self._kernel_layout
         self.likelihood.update_gradients(g["dL_dthetaL"])
-        self.kern.gradient, self.Z.gradient = g["layout"].gradients(
-            self.kern, self.X, g["dL_dKuu"], g["dL_dKbf"], g["dL_dKdiag"]
+        dL_dKuu = layout.inducing_gradient(g["dL_dKbb"], g["dL_dKba"], g["dL_dKaa"])
+        self.kern.gradient, self.Z.gradient = layout.gradients(
+            self.kern, self.X, dL_dKuu, g["dL_dKbf"], g["dL_dKdiag"]
         )
+
+    def expect_evaluation(self, evaluation: Evaluation) -> None:
+        """Use ``evaluation`` at the next parameter change if it lands on exactly its parameters.
+
+        The lean optimiser's hand-over: GPy's ``optimize`` sets the optimum right after the optimiser
+        returns, and the bound already evaluated there is installed (posterior, bound, gradients)
+        instead of being computed again. Any other parameters discard it.
+        """
+        self._precomputed = evaluation
 
     @single_threaded
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
-        """GPy's ``optimize`` (L-BFGS-B by default) with BLAS on one thread (``single_threaded_blas``)."""
+        """GPy's ``optimize`` (L-BFGS-B by default) with BLAS on one thread (``single_threaded_blas``).
+
+        With the default optimiser, no messages and a plain RBF kernel it runs on the lean path (:class:`LeanLBFGSB`:
+        the same L-BFGS-B on the same bound, evaluated without paramz; docs/training.md); pass
+        ``optimizer="lbfgsb"`` for GPy's own evaluation of every step.
+        """
+        if optimizer is None and not messages and lean_path_unsupported(self) is None:
+            optimizer = LeanLBFGSB(max_iters=max_iters, **kwargs)
+            kwargs = {}
         return super().optimize(
             optimizer=optimizer, start=start, messages=messages, max_iters=max_iters, **kwargs
         )
@@ -87,8 +111,13 @@ class OSGPR(SparseGP):
 
     def streaming_prior(self) -> StreamingPrior:
         """The posterior over f(Z) under the current hyperparameters, frozen, for the next batch."""
-        handoff = self._handoff
-        return StreamingPrior(Z=self.Z.values, Kaa=handoff.Kbb, Delta=handoff.Delta, eta=handoff.eta)
+        return self.posterior.streaming_prior(self.Z.values)
+
+    def _raw_predict(self, Xnew, full_cov=False, kern=None):
+        """GPy's ``_raw_predict`` (behind ``predict``, ``predict_noiseless``, ``predict_quantiles``), with
+        ``Xnew`` [N*, d] checked: finite, with the model's d columns."""
+        Xnew = as_matrix(Xnew, "Xnew", columns=self.input_dim)
+        return super()._raw_predict(Xnew, full_cov=full_cov, kern=kern)
 
     def update(self, X_new, Y_new, Z=None) -> OSGPR:
         """The next model, for a new batch, seeded with this model's posterior (not yet optimised).

@@ -7,7 +7,7 @@ inducing inputs ``Z_a`` only through its natural parameters relative to the old 
     eta   = S_a^-1 m_a             [M_a, R]
 
 plus a constant of the bound. Carrying these (never ``S_a`` from a noisy prediction plus jitter, see
-MATHS.md) keeps ``Kba Delta Kab`` PSD under any new hyperparameters.
+docs/maths.md) keeps ``Kba Delta Kab`` PSD under any new hyperparameters.
 """
 
 from __future__ import annotations

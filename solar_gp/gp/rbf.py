@@ -1,0 +1,60 @@
+"""The RBF kernel in plain numpy: its matrices and their gradients, for the lean training path.
+
+``k(x, x') = variance * exp(-1/2 sum_q (x_q - x'_q)^2 / l_q^2)``, with one lengthscale per input (ARD)
+or one shared lengthscale, exactly as ``GPy.kern.RBF`` defines it. A GPy kernel call costs far more
+than this arithmetic at a few dozen inducing inputs; :mod:`solar_gp.gp.lean` evaluates the bound with
+these functions instead (see docs/training.md).
+"""
+
+from __future__ import annotations
+
+import GPy
+import numpy as np
+
+
+def is_plain_rbf(kern, input_dim: int) -> bool:
+    """Whether ``kern`` is exactly ``GPy.kern.RBF`` on all ``input_dim`` inputs, lengthscale-parametrised."""
+    return (
+        type(kern) is GPy.kern.RBF
+        and kern.input_dim == input_dim
+        and np.array_equal(kern.active_dims, np.arange(input_dim))
+        and not kern.useGPU
+        and not kern.use_invLengthscale
+    )
+
+
+def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.ndarray) -> np.ndarray:
+    """``K(X1, X2)`` [N1, N2] for X1 [N1, d], X2 [N2, d] (None: ``K(X1, X1)``), lengthscale [d] or [1].
+
+    Squared distances as GPy computes them: by expanding the square, clipped at zero, and exactly
+    zero on the diagonal of ``K(X1, X1)``.
+    """
+    A = X1 / lengthscale
+    B = A if X2 is None else X2 / lengthscale
+    squared_distance = np.sum(A**2, 1)[:, None] + np.sum(B**2, 1)[None, :] - 2.0 * A @ B.T
+    if X2 is None:
+        np.fill_diagonal(squared_distance, 0.0)
+    np.maximum(squared_distance, 0.0, out=squared_distance)
+    return variance * np.exp(-0.5 * squared_distance)
+
+
+def rbf_gradients(
+    dL_dK: np.ndarray, K: np.ndarray, X1: np.ndarray, X2: np.ndarray, variance: float, lengthscale: np.ndarray
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(dL/dvariance, dL/dlengthscale, dL/dX1)`` of ``L(K)`` through ``K = K(X1, X2)`` (X2 held fixed).
+
+    :param dL_dK: [N1, N2] the gradient of L with respect to the matrix K.
+    :param K: [N1, N2] ``rbf(X1, X2, variance, lengthscale)``.
+    :returns: a float, an array shaped like ``lengthscale`` and [N1, d]. For a symmetric ``K(X, X)``
+        with a symmetric dL_dK, the gradient with respect to X is twice the returned ``dL/dX1``.
+    """
+    G = dL_dK * K  # [N1, N2]
+    row_sums, column_sums = G.sum(1), G.sum(0)
+    G_X2 = G @ X2  # [N1, d]
+    squared_differences = row_sums @ X1**2 + column_sums @ X2**2 - 2.0 * np.sum(X1 * G_X2, 0)  # [d]
+    if lengthscale.size == 1:
+        dL_dlengthscale = np.sum(squared_differences, keepdims=True) / lengthscale**3
+    else:
+        dL_dlengthscale = squared_differences / lengthscale**3
+    dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
+    return float(np.sum(G)) / variance, dL_dlengthscale, dL_dX1
