@@ -181,16 +181,16 @@ def evaluate_bound(
     v = linalg.solve_lower(LD, linalg.solve_lower(Lb, c))  # [M_b, R]
     alpha = linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(LD, v))  # [M_b, R]  T^-1 c
 
-    trace_Kff_minus_Qff = float(np.sum(Kff_diag) - np.sum(A**2))
+    trace_Kff_minus_Qff = float(Kff_diag.sum() - (A**2).sum())
     log_marginal = (
         -0.5 * N * R * (_LOG_2PI + np.log(s2))
-        - 0.5 * float(np.sum(Y**2)) / s2
+        - 0.5 * float((Y**2).sum()) / s2
         - 0.5 * R * linalg.logdet_from_cholesky(LD)
-        + 0.5 * float(np.sum(v**2))
+        + 0.5 * float((v**2).sum())
         - 0.5 * R * trace_Kff_minus_Qff / s2
     )
     if has_old:
-        log_marginal += -0.5 * R * (float(np.sum(prior.Delta * Kaa)) - float(np.trace(old_whitened)))
+        log_marginal += -0.5 * R * (float((prior.Delta * Kaa).sum()) - float(np.trace(old_whitened)))
         log_marginal += prior.constant
 
     Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
@@ -202,7 +202,7 @@ def evaluate_bound(
     G = -0.5 * R * T_inv - 0.5 * alpha @ alpha.T  # dL/dT
     H = 2.0 * G + R * Kbb_inv
     residual = Y - Kbf.T @ alpha  # [N, R]
-    trace_Tinv_KbfKfb = float(np.sum(linalg.solve_lower(LD, A) ** 2))
+    trace_Tinv_KbfKfb = float((linalg.solve_lower(LD, A) ** 2).sum())
     if has_old:
         dL_dKba = H @ Kba @ prior.Delta + alpha @ prior.eta.T
         dL_dKaa = -0.5 * R * prior.Delta
@@ -224,7 +224,7 @@ def evaluate_bound(
         dL_dKaa=dL_dKaa,
         dL_dKdiag=np.full(N, -0.5 * R / s2),
         dL_ds2=-0.5 * N * R / s2
-        + (float(np.sum(residual**2)) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
+        + (float((residual**2).sum()) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
         posterior=posterior,
     )
 

@@ -16,6 +16,8 @@ inputs) and whose parameters carry no priors. Anything else is left to GPy's ``o
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
@@ -23,8 +25,31 @@ import scipy.optimize
 from GPy.inference.optimization.optimization import Optimizer
 from paramz.transformations import __fixed__ as FIXED
 
-from .inference import StreamingPosterior, StreamingVFE, evaluate_bound, gradient_dict
+from .inference import Bound, StreamingPosterior, StreamingVFE, evaluate_bound, gradient_dict
 from .rbf import is_plain_rbf, rbf, rbf_gradients
+from .streaming import StreamingPrior
+
+_enabled = True
+
+
+def lean_path_enabled() -> bool:
+    """Whether ``OSGPR.optimize`` takes the lean path where it applies (the default)."""
+    return _enabled
+
+
+@contextlib.contextmanager
+def lean_path(enabled: bool) -> Iterator[bool]:
+    """Context manager: take the lean path (True) or GPy's for every step (False) inside the block.
+
+    For comparisons, such as ``solar-gp bench update --compare``; the previous setting is restored.
+    """
+    global _enabled
+    previous, _enabled = _enabled, bool(enabled)
+    try:
+        yield _enabled
+    finally:
+        _enabled = previous
+
 
 _FAILURES = (np.linalg.LinAlgError, ZeroDivisionError, ValueError)
 """What GPy's optimiser treats as a failed evaluation (an infinite objective), as here."""
@@ -43,13 +68,74 @@ class Evaluation(NamedTuple):
 
 def lean_path_unsupported(model) -> str | None:
     """Why ``model`` cannot take the lean path (a phrase for the log), or None if it can."""
+    if not _enabled:
+        return "the lean path is switched off (lean_path(False))"
     if not isinstance(getattr(model, "inference_method", None), StreamingVFE):
         return f"the model is a {type(model).__name__}, not an OSGPR"
     if not is_plain_rbf(model.kern, model.input_dim):
         return f"the kernel {model.kern.name!r} is not a plain GPy.kern.RBF"
     if model.priors.size:
         return "parameters carry priors"
+    if model.Z.size + model.kern.size + model.likelihood.size != model.size:
+        return "the model has parameters besides Z, the kernel's and the noise variance"
     return None
+
+
+def evaluate_rbf_bound(
+    X: np.ndarray,
+    Y: np.ndarray,
+    Z: np.ndarray,
+    variance: float,
+    lengthscale: np.ndarray,
+    noise_variance: float,
+    prior: StreamingPrior | None,
+) -> tuple[Bound, float, np.ndarray, np.ndarray]:
+    """The bound with an RBF kernel evaluated in numpy, and its gradients with respect to the kernel.
+
+    :param X: [N, d] inputs, Y [N, R] outputs, Z [M_b, d] inducing inputs.
+    :param variance: the RBF variance; ``lengthscale`` [d] (ARD) or [1].
+    :param noise_variance: the Gaussian noise variance.
+    :param prior: the old posterior, or None for the first batch.
+    :returns: ``(bound, dL/dvariance, dL/dlengthscale, dL/dZ [M_b, d])``.
+    """
+    has_old = prior is not None and prior.num_inducing > 0
+    Z_a = prior.Z if has_old else X[:0]
+    others = np.vstack([Z_a, X])  # [M_a + N, d]: K(Z, others) = [Kba, Kbf]
+    M_a = Z_a.shape[0]
+    Kbb = rbf(Z, None, variance, lengthscale)
+    K_others = rbf(Z, others, variance, lengthscale)  # [M_b, M_a + N]
+    Kaa = rbf(Z_a, None, variance, lengthscale) if has_old else None
+    bound = evaluate_bound(
+        Y,
+        noise_variance,
+        Kbb,
+        K_others[:, M_a:],
+        np.full(X.shape[0], variance),
+        prior=prior,
+        Kba=K_others[:, :M_a],
+        Kaa=Kaa,
+    )
+    dvariance, dlengthscale, dZ = rbf_gradients(bound.dL_dKbb, Kbb, Z, Z, variance, lengthscale)
+    dZ = 2.0 * dZ  # K(Z, Z) depends on Z through both arguments, and dL/dKbb is symmetric
+    dL_dK_others = np.hstack([bound.dL_dKba, bound.dL_dKbf])
+    others_gradients = rbf_gradients(dL_dK_others, K_others, Z, others, variance, lengthscale)
+    dvariance += others_gradients[0] + float(np.sum(bound.dL_dKdiag))
+    dlengthscale = dlengthscale + others_gradients[1]
+    dZ += others_gradients[2]
+    if has_old:
+        old_gradients = rbf_gradients(bound.dL_dKaa, Kaa, Z_a, Z_a, variance, lengthscale)
+        dvariance += old_gradients[0]
+        dlengthscale = dlengthscale + old_gradients[1]
+    return bound, dvariance, dlengthscale, dZ
+
+
+def _indices(model, parameters) -> list[np.ndarray]:
+    """The positions in ``model.param_array`` of each of ``parameters`` (leaves of the model)."""
+    offsets, offset = {}, 0
+    for leaf in model.flattened_parameters:
+        offsets[id(leaf)] = offset
+        offset += leaf.size
+    return [np.arange(offsets[id(p)], offsets[id(p)] + p.size) for p in parameters]
 
 
 class LeanObjective:
@@ -69,14 +155,9 @@ class LeanObjective:
             raise ValueError(f"the lean path cannot optimise this model: {reason}")
         self._X, self._Y, self._prior = np.asarray(model.X), np.asarray(model.Y), model.prior
         self._Z_shape = model.Z.shape
-        self._has_old = model.num_old_inducing > 0
-        self._Z_a = model.prior.Z if self._has_old else np.zeros((0, model.input_dim))
-        self._others = np.vstack([self._Z_a, self._X])  # [M_a + N, d]: K(Z, others) = [Kba, Kbf]
-        index = model._raveled_index_for
-        self._Z_index = index(model.Z)
-        self._variance_index = index(model.kern.variance)
-        self._lengthscale_index = index(model.kern.lengthscale)
-        self._noise_index = index(model.likelihood.variance)
+        self._Z_index, self._variance_index, self._lengthscale_index, self._noise_index = _indices(
+            model, (model.Z, model.kern.variance, model.kern.lengthscale, model.likelihood.variance)
+        )
         self._start = model.param_array.copy()  # [P] the fixed parameters keep these values
         self._free = np.ones(model.size, dtype=bool)
         self._free[model.constraints[FIXED]] = False
@@ -113,39 +194,16 @@ class LeanObjective:
     def evaluate(self, x: np.ndarray) -> Evaluation:
         """The bound, the posterior and d(bound)/d(param_array) at the optimiser's point x [P_free]."""
         parameters = self.parameters(x)
-        Z = parameters[self._Z_index].reshape(self._Z_shape)
-        variance = parameters[self._variance_index][0]
-        lengthscale = parameters[self._lengthscale_index]
-        noise_variance = parameters[self._noise_index][0]
-        M_a = self._Z_a.shape[0]
-
-        Kbb = rbf(Z, None, variance, lengthscale)
-        K_others = rbf(Z, self._others, variance, lengthscale)  # [M_b, M_a + N]
-        Kaa = rbf(self._Z_a, None, variance, lengthscale) if self._has_old else None
-        bound = evaluate_bound(
+        bound, dvariance, dlengthscale, dZ = evaluate_rbf_bound(
+            self._X,
             self._Y,
-            noise_variance,
-            Kbb,
-            K_others[:, M_a:],
-            np.full(self._X.shape[0], variance),
-            prior=self._prior,
-            Kba=K_others[:, :M_a],
-            Kaa=Kaa,
+            parameters[self._Z_index].reshape(self._Z_shape),
+            parameters[self._variance_index][0],
+            parameters[self._lengthscale_index],
+            parameters[self._noise_index][0],
+            self._prior,
         )
-
-        dvariance, dlengthscale, dZ = rbf_gradients(bound.dL_dKbb, Kbb, Z, Z, variance, lengthscale)
-        dZ = 2.0 * dZ  # K(Z, Z) depends on Z through both arguments; dL/dKbb is symmetric
-        dL_dK_others = np.hstack([bound.dL_dKba, bound.dL_dKbf])
-        gradients = rbf_gradients(dL_dK_others, K_others, Z, self._others, variance, lengthscale)
-        dvariance += gradients[0] + float(np.sum(bound.dL_dKdiag))
-        dlengthscale = dlengthscale + gradients[1]
-        dZ += gradients[2]
-        if self._has_old:
-            old = rbf_gradients(bound.dL_dKaa, Kaa, self._Z_a, self._Z_a, variance, lengthscale)
-            dvariance += old[0]
-            dlengthscale = dlengthscale + old[1]
-
-        gradient = np.zeros_like(parameters)
+        gradient = np.empty_like(parameters)
         gradient[self._Z_index] = dZ.ravel()
         gradient[self._variance_index] = dvariance
         gradient[self._lengthscale_index] = dlengthscale

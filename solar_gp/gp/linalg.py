@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import threading
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -18,6 +19,9 @@ from scipy.linalg import lapack
 _DEFAULT_JITTER = 1e-6
 _jitter = _DEFAULT_JITTER
 _blas_controller: threadpoolctl.ThreadpoolController | None = None
+_blas_lock = threading.Lock()
+_blas_depth = 0  # nesting depth of single_threaded_blas blocks, over all threads
+_blas_limiter: list = []  # the limit set by the outermost block
 
 
 class NotPositiveDefiniteError(np.linalg.LinAlgError):
@@ -52,17 +56,29 @@ def jitter(value: float) -> Iterator[float]:
         set_jitter(previous)
 
 
-def single_threaded_blas() -> contextlib.AbstractContextManager:
-    """Context manager running BLAS/LAPACK on one thread.
+@contextlib.contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """Context manager running BLAS/LAPACK on one thread; nested uses cost nothing.
 
     Every matrix here is small (M up to a few hundred): a multi-threaded OpenBLAS spends far longer
     waking threads than computing (a 10 x 10 triangular solve took 0.7 ms threaded on a busy 2-core
-    machine, 9 us on one thread), so optimisation runs inside this context.
+    machine, 9 us on one thread), so optimisation runs inside this context. Setting the limit costs
+    about a millisecond, so only the outermost of nested blocks (in any thread) sets and restores it.
     """
-    global _blas_controller
-    if _blas_controller is None:
-        _blas_controller = threadpoolctl.ThreadpoolController()
-    return _blas_controller.limit(limits=1)
+    global _blas_controller, _blas_depth
+    with _blas_lock:
+        if _blas_depth == 0:
+            if _blas_controller is None:
+                _blas_controller = threadpoolctl.ThreadpoolController()
+            _blas_limiter.append(_blas_controller.limit(limits=1))
+        _blas_depth += 1
+    try:
+        yield
+    finally:
+        with _blas_lock:
+            _blas_depth -= 1
+            if _blas_depth == 0:
+                _blas_limiter.pop().restore_original_limits()
 
 
 def single_threaded(function: Callable) -> Callable:
@@ -79,7 +95,7 @@ def single_threaded(function: Callable) -> Callable:
 def add_jitter(K: np.ndarray) -> np.ndarray:
     """``K + jitter * I`` as a new array. K: [M, M]."""
     K = np.array(K, dtype=float, copy=True)
-    K[np.diag_indices_from(K)] += _jitter
+    K.flat[:: K.shape[0] + 1] += _jitter
     return K
 
 
@@ -141,12 +157,15 @@ def cho_inverse(L: np.ndarray) -> np.ndarray:
     lower, info = lapack.dpotri(L, lower=1)
     if info != 0:
         raise np.linalg.LinAlgError(f"inverse from Cholesky factor failed: LAPACK dpotri info {info}")
-    return np.tril(lower) + np.tril(lower, -1).T
+    lower = np.tril(lower)
+    inverse = lower + lower.T
+    inverse.flat[:: L.shape[0] + 1] *= 0.5
+    return inverse
 
 
 def logdet_from_cholesky(L: np.ndarray) -> float:
     """``log |L L'|`` from the lower Cholesky factor L."""
-    return 2.0 * float(np.sum(np.log(np.diag(L))))
+    return 2.0 * float(np.log(np.diagonal(L)).sum())
 
 
 def symmetrize(A: np.ndarray) -> np.ndarray:

@@ -7,8 +7,9 @@ from GPy.core import SparseGP
 from GPy.likelihoods import Gaussian
 
 from ..validation import as_matrix, matching_rows
-from .inference import KernelLayout, StreamingVFE
-from .lean import Evaluation, LeanLBFGSB, lean_path_unsupported
+from .inference import KernelLayout, StreamingVFE, gradient_dict
+from .lean import Evaluation, LeanLBFGSB, evaluate_rbf_bound, lean_path_enabled, lean_path_unsupported
+from .rbf import is_plain_rbf
 from .linalg import single_threaded
 from .streaming import StreamingPrior
 
@@ -65,11 +66,32 @@ class OSGPR(SparseGP):
             self.posterior, self._log_marginal_likelihood, self.grad_dict = precomputed.result
             self.gradient = precomputed.gradient
             return
+        if lean_path_enabled() and is_plain_rbf(self.kern, self.input_dim):
+            self._evaluate_rbf_in_numpy()
+            return
         self._kernel_layout = KernelLayout.of(self.X, self.Z.values, self.prior)
         self.posterior, self._log_marginal_likelihood, self.grad_dict = self.inference_method.inference(
             self.kern, self.X, self.Z.values, self.likelihood, self.Y, prior=self.prior, layout=self._kernel_layout
         )
         self._update_gradients()
+
+    def _evaluate_rbf_in_numpy(self):
+        """The same as GPy's kernel calls give, for a plain RBF kernel, with the kernel in numpy."""
+        bound, dvariance, dlengthscale, dZ = evaluate_rbf_bound(
+            self.X,
+            self.Y,
+            self.Z.values,
+            self.kern.variance.values[0],
+            self.kern.lengthscale.values,
+            self.likelihood.variance.values[0],
+            self.prior,
+        )
+        self.posterior, self._log_marginal_likelihood = bound.posterior, bound.log_marginal
+        self.grad_dict = gradient_dict(bound)
+        self.likelihood.update_gradients(bound.dL_ds2)
+        self.kern.variance.gradient = dvariance
+        self.kern.lengthscale.gradient = dlengthscale
+        self.Z.gradient = dZ
 
     def _update_gradients(self):
         """Route the bound's gradients to the kernel, Z and the noise through the bound's kernel layout."""

@@ -31,7 +31,7 @@ def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.
     """
     A = X1 / lengthscale
     B = A if X2 is None else X2 / lengthscale
-    squared_distance = np.sum(A**2, 1)[:, None] + np.sum(B**2, 1)[None, :] - 2.0 * A @ B.T
+    squared_distance = (A**2).sum(1)[:, None] + (B**2).sum(1)[None, :] - 2.0 * A @ B.T
     if X2 is None:
         np.fill_diagonal(squared_distance, 0.0)
     np.maximum(squared_distance, 0.0, out=squared_distance)
@@ -51,10 +51,10 @@ def rbf_gradients(
     G = dL_dK * K  # [N1, N2]
     row_sums, column_sums = G.sum(1), G.sum(0)
     G_X2 = G @ X2  # [N1, d]
-    squared_differences = row_sums @ X1**2 + column_sums @ X2**2 - 2.0 * np.sum(X1 * G_X2, 0)  # [d]
+    squared_differences = row_sums @ X1**2 + column_sums @ X2**2 - 2.0 * (X1 * G_X2).sum(0)  # [d]
     if lengthscale.size == 1:
-        dL_dlengthscale = np.sum(squared_differences, keepdims=True) / lengthscale**3
+        dL_dlengthscale = squared_differences.sum(keepdims=True) / lengthscale**3
     else:
         dL_dlengthscale = squared_differences / lengthscale**3
     dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
-    return float(np.sum(G)) / variance, dL_dlengthscale, dL_dX1
+    return float(G.sum()) / variance, dL_dlengthscale, dL_dX1
