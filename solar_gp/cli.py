@@ -172,6 +172,8 @@ def _bench_predict(args: argparse.Namespace) -> int:
 
 def _bench_update(args: argparse.Namespace) -> int:
     """Print a SolarGP update's time against the SGPR refit's after more and more pairs."""
+    if args.compare:
+        return _bench_update_compare(args)
     rows = benchmarks.update_cost(
         args.pairs,
         batch=args.batch,
@@ -201,6 +203,51 @@ def _bench_update(args: argparse.Namespace) -> int:
         f"growth {first.pairs_seen} -> {last.pairs_seen} pairs: SolarGP x{solar_growth:.2f}, "
         f"SGPR refit x{refit_growth:.2f}"
     )
+    return 0
+
+
+TABLE1_CONFIGS = Path("configs") / "table1"
+"""Where ``bench update --compare`` looks for its cases by default (from the repository's root)."""
+
+
+def _bench_update_compare(args: argparse.Namespace) -> int:
+    """Print each Table I case's updates timed on GPy's training path and on the lean path."""
+    paths = args.config or sorted(TABLE1_CONFIGS.glob("*.yaml"))
+    if not paths:
+        raise SystemExit(f"error: no --config given and no case YAML in {TABLE1_CONFIGS}/")
+    cases = [load_config(TeleopConfig, path) for path in paths]
+    rows = benchmarks.update_comparison(cases, seed=args.seed)
+    print(
+        "SolarGP updates replayed from the same models and data: GPy's training path (today's) against "
+        f"the lean path, seed {args.seed}; medians in ms, wall clock and this thread's CPU time"
+    )
+    header = (
+        f"{'case':>10s} {'updates':>7s} {'models':>6s} {'GPy wall':>9s} {'lean wall':>9s} {'ratio':>6s} "
+        f"{'GPy CPU':>8s} {'lean CPU':>8s} {'ratio':>6s} {'max |mean diff|':>15s}"
+    )
+    print(header)
+
+    def line(name, trained, gpy, lean, gpy_cpu, lean_cpu, difference):
+        gpy, lean, gpy_cpu, lean_cpu = (1e3 * np.median(t) for t in (gpy, lean, gpy_cpu, lean_cpu))
+        print(
+            f"{name:>10s} {trained.size:7d} {np.mean(trained):6.2f} {gpy:9.2f} {lean:9.2f} {gpy / lean:6.2f} "
+            f"{gpy_cpu:8.2f} {lean_cpu:8.2f} {gpy_cpu / lean_cpu:6.2f} {difference:15.1e}"
+        )
+
+    for row in rows:
+        line(
+            row.case,
+            row.models_trained,
+            row.gpy_seconds,
+            row.lean_seconds,
+            row.gpy_cpu_seconds,
+            row.lean_cpu_seconds,
+            row.max_mean_difference,
+        )
+    every = [np.concatenate([getattr(row, name) for row in rows]) for name in (
+        "models_trained", "gpy_seconds", "lean_seconds", "gpy_cpu_seconds", "lean_cpu_seconds"
+    )]
+    line("all", *every, max(row.max_mean_difference for row in rows))
     return 0
 
 
@@ -291,6 +338,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=defaults["refit_max_iters"],
         help="cap on the refit's iterations",
     )
+    update.add_argument(
+        "--compare",
+        action="store_true",
+        help="instead: replay Table I cases' updates through GPy's training path and the lean path",
+    )
+    update.add_argument(
+        "--config",
+        nargs="+",
+        type=Path,
+        help=f"--compare: case YAML files (default: {TABLE1_CONFIGS}/*.yaml)",
+    )
+    update.add_argument("--seed", type=int, default=0, help="--compare: the run's seed")
     update.set_defaults(run=_bench_update)
     return parser
 

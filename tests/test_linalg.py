@@ -73,3 +73,19 @@ def test_solves_accept_empty_blocks_and_non_contiguous_input():
 def test_singular_triangular_factor_raises():
     with pytest.raises(np.linalg.LinAlgError, match="diagonal entry 2"):
         linalg.solve_lower(np.array([[1.0, 0.0], [1.0, 0.0]]), np.ones((2, 1)))
+
+
+def test_nested_single_threaded_blocks_limit_once_and_restore():
+    import threadpoolctl
+
+    from solar_gp.gp.linalg import single_threaded_blas
+
+    def num_threads():
+        return [info["num_threads"] for info in threadpoolctl.threadpool_info() if info["user_api"] == "blas"]
+
+    before = num_threads()
+    with single_threaded_blas():
+        with single_threaded_blas():
+            assert all(n == 1 for n in num_threads())
+        assert all(n == 1 for n in num_threads())
+    assert num_threads() == before

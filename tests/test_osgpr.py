@@ -339,3 +339,19 @@ def test_next_inducing_inputs_grows_then_refreshes_old_rows():
     full = next_inducing_inputs(np.zeros((8, 1)), X[:2], 6, 1.0, rng)
     assert full.shape == (8, 1) and np.count_nonzero(full) == 2
     assert Z.sum() == 0
+
+
+@pytest.mark.parametrize(
+    "Xnew, message",
+    [
+        (np.array([[0.0, np.nan]]), "Xnew contains NaN"),
+        (np.array([[np.inf, 0.0]]), "Xnew contains NaN or infinite"),
+        (np.zeros((2, 3)), "Xnew must have 2 columns"),
+        (np.zeros(2), "Xnew must be a 2-D"),
+    ],
+)
+def test_predict_refuses_bad_queries(Xnew, message):
+    model = first_model(lambda d: GPy.kern.RBF(d), *sine_data(20, d=2, r=2, seed=26))
+    for predict in (model.predict, model.predict_noiseless, model.predict_quantiles):
+        with pytest.raises(ValueError, match=message):
+            predict(Xnew)

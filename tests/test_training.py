@@ -35,3 +35,14 @@ def test_train_with_zero_iterations_only_floors():
     before = model.param_array.copy()
     train(model, 0)
     np.testing.assert_array_equal(model.param_array, before)
+
+
+def test_train_takes_the_lean_path_for_rbf_and_gpys_otherwise():
+    X, Y = exact_pairs(20)
+    rbf = OSGPR(X, Y, GPy.kern.RBF(2, ARD=True), X[:6].copy())
+    matern = OSGPR(X, Y, GPy.kern.Matern52(2), X[:6].copy())
+    for model in (rbf, matern):
+        train(model, 10)
+        assert model.likelihood.variance.item() >= NOISE_FLOOR
+    assert "lean path" in rbf.optimization_runs[-1].opt_name
+    assert "lean path" not in matern.optimization_runs[-1].opt_name

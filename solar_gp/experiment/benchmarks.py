@@ -7,10 +7,13 @@ their measurements and leave printing to the caller (``solar-gp bench``).
   ``GPy.models.SparseGPRegression`` models (random data and hyperparameters: valid GPy posteriors).
 - :func:`update_cost`: a SolarGP update against SGPR retrained from scratch
   (:class:`solar_gp.baselines.BatchSGPR`) after more and more pairs.
+- :func:`update_comparison`: the SolarGP updates of teleoperation cases replayed through GPy's
+  training path and through the lean path (:mod:`solar_gp.gp.lean`), from the same models and data.
 """
 
 from __future__ import annotations
 
+import copy
 import gc
 import statistics
 import time
@@ -20,9 +23,12 @@ import GPy
 import numpy as np
 
 from ..baselines import BatchSGPR
+from ..gp.lean import lean_path
 from ..local.mixture import mixture_predict
 from ..local.snapshot import PredictorSnapshot
 from ..local.solar import SolarGP
+from ..teleop import run_teleop
+from .runner import TeleopConfig, build_robot, build_waypoints
 
 
 @dataclass(frozen=True)
@@ -192,3 +198,93 @@ def update_cost(
             )
         )
     return rows
+
+
+@dataclass(frozen=True)
+class UpdateComparison:
+    """One case of :func:`update_comparison`: each update timed on both training paths, in seconds."""
+
+    case: str
+    models_trained: np.ndarray  # [U] models each update trained (the base model and the local ones)
+    gpy_seconds: np.ndarray  # [U] wall time of each update through GPy's path (today's)
+    lean_seconds: np.ndarray  # [U] the same updates through the lean path
+    gpy_cpu_seconds: np.ndarray  # [U] CPU time of this thread, GPy's path
+    lean_cpu_seconds: np.ndarray  # [U] CPU time of this thread, the lean path
+    max_mean_difference: float  # the largest |mean| difference of the two paths' models on the batches
+
+
+def _recorded_updates(case: TeleopConfig, seed: int) -> list[tuple[SolarGP, np.ndarray, np.ndarray]]:
+    """``(model before, X, Y)`` of every update of one run of ``case`` (lean path), in order."""
+    if case.model.kind != "solar":
+        raise ValueError(f"case {case.name!r} has a {case.model.kind!r} model; the comparison needs SolarGP")
+    records = []
+
+    class Recording(SolarGP):
+        def update(self, X, Y):
+            records.append((copy.deepcopy(self), np.array(X), np.array(Y)))
+            super().update(X, Y)
+
+    robot = build_robot(case.robot)
+    q0 = np.asarray(case.q0, dtype=float)
+    waypoints = build_waypoints(case.trajectory, robot.fk(q0[np.newaxis, :])[0])
+    loop = case.loop
+    run_teleop(
+        Recording(**{"seed": seed, **case.model.params}),
+        robot,
+        waypoints,
+        q0=q0,
+        rng=seed,
+        num_init=loop.num_init,
+        init_jitter_degrees=loop.init_jitter_degrees,
+        train_every=loop.train_every,
+        num_train_passes=loop.num_train_passes,
+        frozen_pass=False,
+    )
+    return records
+
+
+def _timed_update(model: SolarGP, X: np.ndarray, Y: np.ndarray, lean: bool) -> tuple[SolarGP, float, float]:
+    """A copy of ``model`` updated with (X, Y) on one path, its wall and CPU seconds (GC off)."""
+    twin = copy.deepcopy(model)
+    gc.collect()
+    gc.disable()
+    try:
+        with lean_path(lean):
+            wall, cpu = time.perf_counter(), time.thread_time()
+            SolarGP.update(twin, X, Y)
+            cpu, wall = time.thread_time() - cpu, time.perf_counter() - wall
+    finally:
+        gc.enable()
+    return twin, wall, cpu
+
+
+def update_comparison(cases: list[TeleopConfig], *, seed: int = 0) -> list[UpdateComparison]:
+    """Every SolarGP update of each case, replayed through GPy's path and the lean path.
+
+    Each case runs once as the teleoperation loop runs it (its training passes, the lean path), and
+    the model before each update is kept with the update's pairs; each kept update is then made twice
+    from a copy of that model, through GPy's path (``lean_path(False)``: GPy's kernels and optimiser,
+    today's path) and through the lean path, alternating which goes first.
+
+    :param cases: teleoperation cases with a ``solar`` model (e.g. ``configs/table1/*.yaml``).
+    :param seed: the seed of the run (the model's and the loop's).
+    """
+    comparisons = []
+    for case in cases:
+        rows = []
+        for i, (model, X, Y) in enumerate(_recorded_updates(case, seed)):
+            timed = {}
+            for lean in (False, True) if i % 2 == 0 else (True, False):
+                timed[lean] = _timed_update(model, X, Y, lean)
+            (gpy, *gpy_times), (lean_model, *lean_times) = timed[False], timed[True]
+            before, after = model.pair_counts, lean_model.pair_counts
+            trained = 1 + int(np.sum(after[: before.size] > before)) + after.size - before.size
+            difference = float(np.max(np.abs(gpy.predict(X)[0] - lean_model.predict(X)[0])))
+            rows.append((trained, *gpy_times, *lean_times, difference))
+        trained, gpy_wall, gpy_cpu, lean_wall, lean_cpu, difference = (np.array(c) for c in zip(*rows))
+        comparisons.append(
+            UpdateComparison(
+                case.name, trained, gpy_wall, lean_wall, gpy_cpu, lean_cpu, float(np.max(difference))
+            )
+        )
+    return comparisons
