@@ -163,3 +163,22 @@ def test_bench_needs_a_benchmark(capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["bench"])
     assert exit_info.value.code == 2
+
+
+def test_bench_update_compare_replays_each_update_on_both_paths(tmp_path, capsys):
+    assert cli.main(["bench", "update", "--compare", "--config", str(small_case(tmp_path))]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "GPy's training path" in lines[0] and "lean path" in lines[0]
+    case, every = lines[2].split(), lines[3].split()
+    assert case[0] == "tiny" and every[0] == "all" and int(case[1]) >= 1 and float(case[2]) >= 1
+    gpy, lean, ratio = float(case[3]), float(case[4]), float(case[5])
+    assert gpy > 0 and lean > 0 and ratio == pytest.approx(gpy / lean, rel=0.02)
+    assert float(case[-1]) < 1e-2  # both paths learn the same model
+
+
+def test_bench_update_compare_refuses_a_baseline_case(tmp_path, capsys):
+    path = tmp_path / "baseline.yaml"
+    path.write_text(yaml.safe_dump({"name": "b", "model": {"kind": "batch_sgpr", "params": {}}}))
+    with pytest.raises(SystemExit):
+        cli.main(["bench", "update", "--compare", "--config", str(path)])
+    assert "needs SolarGP" in capsys.readouterr().err
