@@ -13,7 +13,9 @@ from solar_gp.gp.inference import Bound, StreamingPosterior, StreamingVFE, evalu
 def streaming_inputs(R=2, seed=0):
     """Kernel matrices of a streaming bound: Y, s2, Kbb, Kbf, Kff_diag and the prior, Kba, Kaa."""
     kern = GPy.kern.RBF(2, ARD=True, lengthscale=[0.9, 1.3])
-    first = OSGPR(*sine_data(30, d=2, r=R, seed=seed), kern.copy(), np.random.default_rng(seed).uniform(-3, 3, (5, 2)))
+    first = OSGPR(
+        *sine_data(30, d=2, r=R, seed=seed), kern.copy(), np.random.default_rng(seed).uniform(-3, 3, (5, 2))
+    )
     prior = first.streaming_prior()
     X, Y = sine_data(8, d=2, r=R, seed=seed + 1)
     Z = np.random.default_rng(seed + 2).uniform(-3, 3, (6, 2))
@@ -50,10 +52,28 @@ def test_diagonal_gradient_is_the_derivative_in_kff():
     Y, s2, matrices, Kff_diag, prior = streaming_inputs()
     h = 1e-6
     values = [
-        evaluate_bound(Y, s2, matrices["Kbb"], matrices["Kbf"], Kff_diag + step, prior=prior, Kba=matrices["Kba"], Kaa=matrices["Kaa"]).log_marginal
+        evaluate_bound(
+            Y,
+            s2,
+            matrices["Kbb"],
+            matrices["Kbf"],
+            Kff_diag + step,
+            prior=prior,
+            Kba=matrices["Kba"],
+            Kaa=matrices["Kaa"],
+        ).log_marginal
         for step in (h, -h)
     ]
-    at = evaluate_bound(Y, s2, matrices["Kbb"], matrices["Kbf"], Kff_diag, prior=prior, Kba=matrices["Kba"], Kaa=matrices["Kaa"])
+    at = evaluate_bound(
+        Y,
+        s2,
+        matrices["Kbb"],
+        matrices["Kbf"],
+        Kff_diag,
+        prior=prior,
+        Kba=matrices["Kba"],
+        Kaa=matrices["Kaa"],
+    )
     assert np.sum(at.dL_dKdiag) == pytest.approx((values[0] - values[1]) / (2 * h), rel=1e-6)
 
 
@@ -74,7 +94,16 @@ def test_inference_keeps_gpys_contract():
 
 def test_posterior_hands_on_its_natural_parameters():
     Y, s2, matrices, Kff_diag, prior = streaming_inputs()
-    bound = evaluate_bound(Y, s2, matrices["Kbb"], matrices["Kbf"], Kff_diag, prior=prior, Kba=matrices["Kba"], Kaa=matrices["Kaa"])
+    bound = evaluate_bound(
+        Y,
+        s2,
+        matrices["Kbb"],
+        matrices["Kbf"],
+        Kff_diag,
+        prior=prior,
+        Kba=matrices["Kba"],
+        Kaa=matrices["Kaa"],
+    )
     Z = np.zeros((6, 2))
     handed_on = bound.posterior.streaming_prior(Z)
     np.testing.assert_array_equal(handed_on.Delta, bound.posterior.Delta)

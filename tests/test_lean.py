@@ -26,7 +26,12 @@ def model_pair(make_kernel, R, N, streaming, seed=0):
         if streaming:
             model = model.update(*sine_data(N, d=2, r=R, seed=seed + 1, low=-1.0, high=4.0))
         elif N != 30:
-            model = OSGPR(*sine_data(N, d=2, r=R, seed=seed + 2), model.kern.copy(), Z, likelihood=model.likelihood.copy())
+            model = OSGPR(
+                *sine_data(N, d=2, r=R, seed=seed + 2),
+                model.kern.copy(),
+                Z,
+                likelihood=model.likelihood.copy(),
+            )
     return model
 
 
@@ -49,11 +54,13 @@ def test_bound_and_gradient_equal_gpy_path(kernel, R, streaming, N):
         value, gradient = objective(x)
         expected_value, expected_gradient = gpy_objective(model, x)
         assert value == pytest.approx(expected_value, rel=1e-10, abs=1e-10)
-        np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-10, atol=1e-10 * np.abs(expected_gradient).max())
+        np.testing.assert_allclose(
+            gradient, expected_gradient, rtol=1e-10, atol=1e-10 * np.abs(expected_gradient).max()
+        )
 
 
 def test_fixed_parameters_and_the_noise_floor_are_respected():
-    """Fixed parameters drop out of x; the Logistic noise bound and Logexp map x as GPy's optimiser maps it."""
+    """Fixed parameters drop out of x; the noise floor's Logistic and Logexp map x as GPy's optimiser does."""
     model = model_pair(RBF_KERNELS["ard"], 2, 10, streaming=True)
     model.kern.variance.fix()
     model.likelihood.variance = 2e-8  # near the floor, where the Logistic transform bends
@@ -64,7 +71,9 @@ def test_fixed_parameters_and_the_noise_floor_are_respected():
     value, gradient = objective(x)
     expected_value, expected_gradient = gpy_objective(model, x)
     assert value == pytest.approx(expected_value, rel=1e-10)
-    np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-10, atol=1e-10 * np.abs(expected_gradient).max())
+    np.testing.assert_allclose(
+        gradient, expected_gradient, rtol=1e-10, atol=1e-10 * np.abs(expected_gradient).max()
+    )
 
 
 @pytest.mark.parametrize("kernel", sorted(RBF_KERNELS))
@@ -77,9 +86,15 @@ def test_model_evaluated_in_numpy_equals_gpy_kernels(kernel, streaming):
         reference = (model.log_likelihood(), model.gradient.copy(), model.posterior, model.streaming_prior())
     model.parameters_changed()
     assert model.log_likelihood() == pytest.approx(reference[0], rel=1e-12)
-    np.testing.assert_allclose(model.gradient, reference[1], rtol=1e-10, atol=1e-10 * np.abs(reference[1]).max())
-    np.testing.assert_allclose(model.posterior.woodbury_vector, reference[2].woodbury_vector, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(model.posterior.woodbury_inv, reference[2].woodbury_inv, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(
+        model.gradient, reference[1], rtol=1e-10, atol=1e-10 * np.abs(reference[1]).max()
+    )
+    np.testing.assert_allclose(
+        model.posterior.woodbury_vector, reference[2].woodbury_vector, rtol=1e-10, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        model.posterior.woodbury_inv, reference[2].woodbury_inv, rtol=1e-10, atol=1e-12
+    )
     np.testing.assert_allclose(model.streaming_prior().Delta, reference[3].Delta, rtol=1e-10, atol=1e-12)
 
 
@@ -87,7 +102,9 @@ def test_optimum_is_gpy_optimize_optimum():
     """On a well-conditioned problem both paths reach the same optimum (close, not bitwise)."""
     X, Y = sine_data(60, d=2, r=2, seed=3, noise=0.1)
     models = [
-        OSGPR(X, Y, GPy.kern.RBF(2, ARD=True), X[:8].copy(), likelihood=GPy.likelihoods.Gaussian(variance=0.5))
+        OSGPR(
+            X, Y, GPy.kern.RBF(2, ARD=True), X[:8].copy(), likelihood=GPy.likelihoods.Gaussian(variance=0.5)
+        )
         for _ in range(2)
     ]
     models[0].optimize(max_iters=1000)
@@ -113,7 +130,9 @@ def test_optimize_installs_the_evaluation_at_its_optimum_and_records_the_run():
     with lean_path(False):
         model.parameters_changed()  # evaluated afresh, with GPy's kernels
     assert installed[0] == pytest.approx(model.log_likelihood(), rel=1e-10)
-    np.testing.assert_allclose(installed[1], model.gradient, rtol=1e-8, atol=1e-8 * np.abs(model.gradient).max())
+    np.testing.assert_allclose(
+        installed[1], model.gradient, rtol=1e-8, atol=1e-8 * np.abs(model.gradient).max()
+    )
     np.testing.assert_allclose(installed[2], model.posterior.woodbury_vector, rtol=1e-10, atol=1e-12)
 
 

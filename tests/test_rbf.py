@@ -32,7 +32,9 @@ def test_gradients_equal_gpy(kern, rng):
     X1, X2 = rng.normal(size=(7, 3)), rng.normal(size=(5, 3))
     dL_dK = rng.normal(size=(7, 5))
     variance, lengthscale = kern.variance.values[0], kern.lengthscale.values
-    dvariance, dlengthscale, dX1 = rbf_gradients(dL_dK, rbf(X1, X2, variance, lengthscale), X1, X2, variance, lengthscale)
+    dvariance, dlengthscale, dX1 = rbf_gradients(
+        dL_dK, rbf(X1, X2, variance, lengthscale), X1, X2, variance, lengthscale
+    )
     kern.update_gradients_full(dL_dK, X1, X2)
     assert dvariance == pytest.approx(kern.variance.gradient[0], rel=1e-12)
     np.testing.assert_allclose(dlengthscale, kern.lengthscale.gradient, rtol=1e-11)

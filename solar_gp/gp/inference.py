@@ -67,9 +67,7 @@ class KernelLayout(NamedTuple):
         K = kern.K(self.U)
         return K[:M, :M], K[:Mb, M:], np.diagonal(K[M:, M:]).copy()
 
-    def inducing_gradient(
-        self, dL_dKbb: np.ndarray, dL_dKba: np.ndarray, dL_dKaa: np.ndarray
-    ) -> np.ndarray:
+    def inducing_gradient(self, dL_dKbb: np.ndarray, dL_dKba: np.ndarray, dL_dKaa: np.ndarray) -> np.ndarray:
         """The blocks' gradients as one [M_b + M_a, M_b + M_a] gradient of ``K(U)``, Kab's place zero."""
         M, Mb = self.num_inducing, self.num_new
         dL_dKuu = np.zeros((M, M))
@@ -163,7 +161,6 @@ def evaluate_bound(
     s2 = noise_variance
     has_old = prior is not None and prior.num_inducing > 0
     M = Kbb.shape[0]
-    M_a = prior.num_inducing if has_old else 0
 
     Kbb = linalg.add_jitter(Kbb)
     Lb = linalg.cholesky(Kbb, "Kbb = K(Z, Z) + jitter I")

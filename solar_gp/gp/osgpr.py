@@ -9,8 +9,8 @@ from GPy.likelihoods import Gaussian
 from ..validation import as_matrix, matching_rows
 from .inference import KernelLayout, StreamingVFE, gradient_dict
 from .lean import Evaluation, LeanLBFGSB, evaluate_rbf_bound, lean_path_enabled, lean_path_unsupported
-from .rbf import is_plain_rbf
 from .linalg import single_threaded
+from .rbf import is_plain_rbf
 from .streaming import StreamingPrior
 
 
@@ -60,7 +60,13 @@ class OSGPR(SparseGP):
         super().__init__(X, Y, Z, kernel, likelihood, inference_method=StreamingVFE(), name=name)
 
     def parameters_changed(self):
-        """Rebuild the bound, the GPy posterior (all prediction caches) and the gradients."""
+        """Rebuild the bound, the GPy posterior (all prediction caches) and the gradients.
+
+        One bound (:func:`~solar_gp.gp.inference.evaluate_bound`) by one of three routes: the lean
+        optimiser's evaluation at exactly these parameters when it left one (:meth:`expect_evaluation`);
+        a plain RBF kernel evaluated in numpy (:func:`~solar_gp.gp.lean.evaluate_rbf_bound`); any other
+        kernel through GPy's kernel calls (:class:`~solar_gp.gp.inference.StreamingVFE`).
+        """
         precomputed, self._precomputed = self._precomputed, None
         if precomputed is not None and np.array_equal(precomputed.parameters, self.param_array):
             self.posterior, self._log_marginal_likelihood, self.grad_dict = precomputed.result
@@ -71,7 +77,13 @@ class OSGPR(SparseGP):
             return
         self._kernel_layout = KernelLayout.of(self.X, self.Z.values, self.prior)
         self.posterior, self._log_marginal_likelihood, self.grad_dict = self.inference_method.inference(
-            self.kern, self.X, self.Z.values, self.likelihood, self.Y, prior=self.prior, layout=self._kernel_layout
+            self.kern,
+            self.X,
+            self.Z.values,
+            self.likelihood,
+            self.Y,
+            prior=self.prior,
+            layout=self._kernel_layout,
         )
         self._update_gradients()
 
@@ -115,9 +127,9 @@ class OSGPR(SparseGP):
     def optimize(self, optimizer=None, start=None, messages=False, max_iters=1000, **kwargs):
         """GPy's ``optimize`` (L-BFGS-B by default) with BLAS on one thread (``single_threaded_blas``).
 
-        With the default optimiser, no messages and a plain RBF kernel it runs on the lean path (:class:`LeanLBFGSB`:
-        the same L-BFGS-B on the same bound, evaluated without paramz; docs/training.md); pass
-        ``optimizer="lbfgsb"`` for GPy's own evaluation of every step.
+        With the default optimiser, no messages and a plain RBF kernel it runs on the lean path
+        (:class:`~solar_gp.gp.lean.LeanLBFGSB`: the same L-BFGS-B on the same bound, without paramz
+        per step; docs/training.md); ``optimizer="lbfgsb"`` sets every step into the model as GPy does.
         """
         if optimizer is None and not messages and lean_path_unsupported(self) is None:
             optimizer = LeanLBFGSB(max_iters=max_iters, **kwargs)
