@@ -174,8 +174,11 @@ def evaluate_bound(
         Phi_whitened = Phi_whitened + old_whitened
         c = c + Kba @ prior.eta
     Phi_whitened = linalg.symmetrize(Phi_whitened)
-    LD = linalg.cholesky(np.eye(M) + Phi_whitened, "D = I + Lb^-1 Phi Lb^-T")
-    v = linalg.solve_lower(LD, linalg.solve_lower(Lb, c))  # [M_b, R]
+    D = Phi_whitened.copy()
+    D.flat[:: M + 1] += 1.0
+    LD = linalg.cholesky(D, "D = I + Lb^-1 Phi Lb^-T")
+    c_whitened = linalg.solve_lower(Lb, c)  # [M_b, R]  Lb^-1 c
+    v = linalg.solve_lower(LD, c_whitened)  # [M_b, R]
     alpha = linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(LD, v))  # [M_b, R]  T^-1 c
 
     trace_Kff_minus_Qff = float(Kff_diag.sum() - (A**2).sum())
@@ -187,7 +190,7 @@ def evaluate_bound(
         - 0.5 * R * trace_Kff_minus_Qff / s2
     )
     if has_old:
-        log_marginal += -0.5 * R * (float((prior.Delta * Kaa).sum()) - float(np.trace(old_whitened)))
+        log_marginal += -0.5 * R * (float((prior.Delta * Kaa).sum()) - float(old_whitened.trace()))
         log_marginal += prior.constant
 
     Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
@@ -211,7 +214,7 @@ def evaluate_bound(
         K=Kbb,
         K_chol=Lb,
         Delta=Delta_next,
-        eta=linalg.cho_solve(Lb, c),
+        eta=linalg.solve_lower_transpose(Lb, c_whitened),  # Kbb^-1 c
     )
     return Bound(
         log_marginal=log_marginal,

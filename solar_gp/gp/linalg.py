@@ -151,13 +151,15 @@ def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def cho_inverse(L: np.ndarray) -> np.ndarray:
-    """``(L L')^-1`` as a symmetric [M, M] matrix, from the lower Cholesky factor L (for gradients only)."""
+    """``(L L')^-1`` as a symmetric [M, M] matrix, from the lower Cholesky factor L (for gradients only).
+
+    :param L: [M, M] lower triangular with zeros above the diagonal (as :func:`cholesky` returns it).
+    """
     if L.shape[0] == 0:
         return np.zeros((0, 0))
-    lower, info = lapack.dpotri(L, lower=1)
+    lower, info = lapack.dpotri(L, lower=1)  # the lower triangle; above it, L's zeros are kept
     if info != 0:
         raise np.linalg.LinAlgError(f"inverse from Cholesky factor failed: LAPACK dpotri info {info}")
-    lower = np.tril(lower)
     inverse = lower + lower.T
     inverse.flat[:: L.shape[0] + 1] *= 0.5
     return inverse
