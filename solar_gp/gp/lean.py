@@ -6,12 +6,13 @@ bound is a function of the model's ``optimizer_array`` (the free parameters in t
 exactly as GPy's optimiser sees them): each trial point is mapped through the model's own transforms
 (``f``, ``gradfactor``), the RBF kernel's matrices and gradients are evaluated in numpy
 (:mod:`solar_gp.gp.rbf`), and the bound and its matrix gradients come from the one implementation,
-:func:`solar_gp.gp.inference.evaluate_bound`. It runs as a paramz optimiser (:class:`LeanLBFGSB`), so
+:func:`solar_gp.gp.inference.evaluate_bound`. It runs as a GPy optimiser (:class:`LeanLBFGSB`), so
 ``OSGPR.optimize`` stays GPy's (the run is recorded in ``optimization_runs``); the optimum is written
 into the model once, at the end, with the evaluation already made there. See docs/training.md.
 
 Covered: an :class:`~solar_gp.OSGPR` whose kernel is exactly ``GPy.kern.RBF`` (ARD or not, on all
 inputs) and whose parameters carry no priors. Anything else is left to GPy's ``optimize``.
+:func:`lean_path` switches it off (and the numpy RBF evaluation of ``OSGPR``), for comparisons.
 """
 
 from __future__ import annotations
@@ -33,15 +34,16 @@ _enabled = True
 
 
 def lean_path_enabled() -> bool:
-    """Whether ``OSGPR.optimize`` takes the lean path where it applies (the default)."""
+    """Whether ``OSGPR`` takes the lean path and evaluates a plain RBF kernel in numpy (the default)."""
     return _enabled
 
 
 @contextlib.contextmanager
 def lean_path(enabled: bool) -> Iterator[bool]:
-    """Context manager: take the lean path (True) or GPy's for every step (False) inside the block.
+    """Context manager: the lean path (True) or GPy's kernels and optimiser throughout (False).
 
     For comparisons, such as ``solar-gp bench update --compare``; the previous setting is restored.
+    A process-wide setting, as the jitter is.
     """
     global _enabled
     previous, _enabled = _enabled, bool(enabled)
