@@ -23,6 +23,11 @@ def streaming_inputs(R=2, seed=0):
     return Y, 0.07, matrices, kern.Kdiag(X), prior
 
 
+def bound_of(Y, s2, K, Kff_diag, prior):
+    """evaluate_bound on the matrices ``K`` (a dict of Kbb, Kbf, Kba, Kaa)."""
+    return evaluate_bound(Y, s2, K["Kbb"], K["Kbf"], Kff_diag, prior=prior, Kba=K["Kba"], Kaa=K["Kaa"])
+
+
 @pytest.mark.parametrize("R", [1, 3])
 @pytest.mark.parametrize("name", ["Kbb", "Kbf", "Kba", "Kaa", "s2"])
 def test_matrix_gradients_match_central_differences(name, R):
@@ -35,7 +40,7 @@ def test_matrix_gradients_match_central_differences(name, R):
             noise = s2 + step
         else:
             K[name] = K[name] + step * direction
-        return evaluate_bound(Y, noise, K["Kbb"], K["Kbf"], Kff_diag, prior=prior, Kba=K["Kba"], Kaa=K["Kaa"])
+        return bound_of(Y, noise, K, Kff_diag, prior)
 
     rng = np.random.default_rng(4)
     direction = None if name == "s2" else rng.normal(size=matrices[name].shape)
@@ -51,29 +56,8 @@ def test_matrix_gradients_match_central_differences(name, R):
 def test_diagonal_gradient_is_the_derivative_in_kff():
     Y, s2, matrices, Kff_diag, prior = streaming_inputs()
     h = 1e-6
-    values = [
-        evaluate_bound(
-            Y,
-            s2,
-            matrices["Kbb"],
-            matrices["Kbf"],
-            Kff_diag + step,
-            prior=prior,
-            Kba=matrices["Kba"],
-            Kaa=matrices["Kaa"],
-        ).log_marginal
-        for step in (h, -h)
-    ]
-    at = evaluate_bound(
-        Y,
-        s2,
-        matrices["Kbb"],
-        matrices["Kbf"],
-        Kff_diag,
-        prior=prior,
-        Kba=matrices["Kba"],
-        Kaa=matrices["Kaa"],
-    )
+    values = [bound_of(Y, s2, matrices, Kff_diag + step, prior).log_marginal for step in (h, -h)]
+    at = bound_of(Y, s2, matrices, Kff_diag, prior)
     assert np.sum(at.dL_dKdiag) == pytest.approx((values[0] - values[1]) / (2 * h), rel=1e-6)
 
 
@@ -94,16 +78,7 @@ def test_inference_keeps_gpys_contract():
 
 def test_posterior_hands_on_its_natural_parameters():
     Y, s2, matrices, Kff_diag, prior = streaming_inputs()
-    bound = evaluate_bound(
-        Y,
-        s2,
-        matrices["Kbb"],
-        matrices["Kbf"],
-        Kff_diag,
-        prior=prior,
-        Kba=matrices["Kba"],
-        Kaa=matrices["Kaa"],
-    )
+    bound = bound_of(Y, s2, matrices, Kff_diag, prior)
     Z = np.zeros((6, 2))
     handed_on = bound.posterior.streaming_prior(Z)
     np.testing.assert_array_equal(handed_on.Delta, bound.posterior.Delta)
