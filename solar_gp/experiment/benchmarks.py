@@ -220,9 +220,9 @@ def _recorded_updates(case: TeleopConfig, seed: int) -> list[tuple[SolarGP, np.n
     records = []
 
     class Recording(SolarGP):
-        def update(self, X, Y):
+        def update(self, X, Y, *args, **kwargs):
             records.append((copy.deepcopy(self), np.array(X), np.array(Y)))
-            super().update(X, Y)
+            super().update(X, Y, *args, **kwargs)
 
     robot = build_robot(case.robot)
     q0 = np.asarray(case.q0, dtype=float)
