@@ -1,4 +1,4 @@
-"""The streaming sparse GP wing: numerical care, the frozen old posterior, the bound, the GPy model."""
+"""The streaming sparse GP wing: numerical care, the old posterior, the bound, the GPy model, its training."""
 
 from .linalg import get_jitter, set_jitter
 from .osgpr import OSGPR
