@@ -21,6 +21,7 @@ nav:
   - Design: design.md
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md
+  - Training: training.md
   - Runtime: runtime.md
   - File format: file-format.md
   - Results and runs: results.md
