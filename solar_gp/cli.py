@@ -204,6 +204,81 @@ def _bench_update(args: argparse.Namespace) -> int:
     return 0
 
 
+def _import_ros(module: str):
+    """``solar_gp.ros.<module>``, imported only when a ``ros`` command runs (ROS 2 is an extra)."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"solar_gp.ros.{module}")
+    except ImportError as err:
+        raise ValueError(
+            f"'solar-gp ros' needs ROS 2's Python packages ({err}); install them with: pip install 'solar_gp[ros]'"
+        ) from None
+
+
+def _ros_node(args: argparse.Namespace) -> int:
+    """Run one ROS node (predictor, trainer or sim-arm) until interrupted."""
+    launch = _import_ros("launch")
+    config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
+    return launch.spin_node(args.node, config, args.ros_args)
+
+
+def _ros_demo(args: argparse.Namespace) -> int:
+    """Start the three nodes in processes of their own, stream the config's path, print what happened."""
+    import tempfile
+
+    demo = _import_ros("demo")
+    launch = _import_ros("launch")
+    config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
+    workdir = Path(args.workdir or tempfile.mkdtemp(prefix="solar_gp_ros_"))
+    domain_id = launch.default_domain_id() if args.domain_id is None else args.domain_id
+    print(
+        f"case '{config.name}' over ROS 2 (domain {domain_id}, discovery on this host only); node logs in "
+        f"{workdir}"
+    )
+    try:
+        result = demo.run_demo(config, workdir, domain_id=domain_id, init_timeout=args.timeout)
+    except launch.NodeFailure as err:
+        print(f"solar-gp ros demo failed: {err}", file=sys.stderr)
+        return 1
+    passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
+    last = "last is frozen" if config.loop.frozen_pass else "no frozen pass"
+    print(f"RMSE per pass [mm] {passes} ({last}); unanswered commands per pass {result.unanswered.tolist()}")
+    trainer = result.trainer_status
+    print(
+        f"trainer: {trainer.get('updates')} updates, {trainer.get('num_models')} local model(s), "
+        f"{trainer.get('submitted_pairs')} pairs learned, {trainer.get('snapshots_published')} snapshots"
+    )
+    for training, label in ((True, "training passes (trainer busy)"), (False, "frozen pass")):
+        if (result.num_train_passes > 0) if training else config.loop.frozen_pass:
+            p50, p99 = result.latency_percentiles(training=training)
+            print(f"command -> joint command latency, {label}: p50 {p50 * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms")
+    return 0
+
+
+def _add_ros_parser(commands) -> None:
+    """The ``ros`` command: one node, or the three-process demo (ROS 2 is imported only when run)."""
+    ros = commands.add_parser("ros", help="ROS 2 nodes: predictor, trainer, simulated arm, and a demo")
+    nodes = ros.add_subparsers(dest="ros_command", required=True)
+    for name, text in (
+        ("predictor", "commanded positions -> joint commands from the newest snapshot"),
+        ("trainer", "the robot's measurements -> snapshots"),
+        ("sim-arm", "the config's simulated arm as a ROS robot"),
+    ):
+        node = nodes.add_parser(name, help=text)
+        node.add_argument("--config", help="a case YAML (default: the built-in case)")
+        node.add_argument(
+            "ros_args", nargs="*", help="after --: ROS arguments, e.g. -- --ros-args -p rate_hz:=100"
+        )
+        node.set_defaults(run=_ros_node, node=name)
+    demo = nodes.add_parser("demo", help="the three nodes in processes of their own and a tester")
+    demo.add_argument("--config", help="a case YAML, e.g. configs/table1/pentagon.yaml")
+    demo.add_argument("--domain-id", type=int, help="the demo's ROS domain id (default: from the process id)")
+    demo.add_argument("--workdir", help="where the nodes' logs and the checkpoint go (default: a new temp dir)")
+    demo.add_argument("--timeout", type=float, default=180.0, help="seconds to wait for the first model")
+    demo.set_defaults(run=_ros_demo)
+
+
 def _defaults_of(function) -> dict:
     """The default of every keyword argument of ``function``, for the options that mirror them."""
     return {
@@ -292,6 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="cap on the refit's iterations",
     )
     update.set_defaults(run=_bench_update)
+    _add_ros_parser(commands)
     return parser
 
 

@@ -1,0 +1,157 @@
+"""``PredictorNode``: commanded end-effector positions in, joint commands out, from the newest snapshot.
+
+The node holds the newest :class:`~solar_gp.local.snapshot.PredictorSnapshot` received on the snapshot
+topic (transient-local: a predictor started late gets the last one published) and answers every
+command on its own, whatever the trainer is doing. Until the first snapshot arrives it publishes no
+joint command, and says so in its log and its status.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt8MultiArray
+
+from ..encoding import AngleEncoder
+from ..experiment.runner import TeleopConfig
+from .messages import (
+    MessageError,
+    check_age,
+    joint_state_message,
+    point_from_message,
+    snapshot_from_message,
+    stamp_nanoseconds,
+)
+from .parameters import declare, predictor_defaults
+from .status import OK, WARN, DropLog, status_message
+
+__all__ = ["SNAPSHOT_QOS", "PredictorNode"]
+
+SNAPSHOT_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+"""The snapshot topic's QoS: the last snapshot is kept for subscribers that join later."""
+
+
+class PredictorNode(Node):
+    """Answer each ``PointStamped`` target with a ``JointState`` command from the newest snapshot.
+
+    The command carries the target's stamp (so a sender can match it to its target), the configured
+    joint names and the decoded angles clipped to the joint limits, optionally low-pass filtered from
+    the previous command. Targets that are not finite, unstamped or older than ``max_command_age`` are
+    dropped with a logged reason.
+
+    :param config: the teleoperation config whose robot gives the parameters' defaults.
+    :param node_name: the ROS node name.
+    :param kwargs: passed to :class:`rclpy.node.Node` (``cli_args``, ``parameter_overrides``, ...).
+    """
+
+    def __init__(self, config: TeleopConfig, *, node_name: str = "solar_gp_predictor", **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        self.settings = declare(self, predictor_defaults(config))
+        self._encoder = AngleEncoder(len(self.settings.joint_names))
+        if not 0.0 < self.settings.lowpass_coefficient <= 1.0:
+            raise ValueError(f"lowpass_coefficient must lie in (0, 1], got {self.settings.lowpass_coefficient}")
+        self.snapshot = None
+        """The snapshot in use (None until the first arrives)."""
+        self._snapshot_source_ns = 0
+        self._previous_command: np.ndarray | None = None
+        self.num_served = 0
+        self.num_snapshots = 0
+        self.drops = DropLog(self.get_logger())
+        s = self.settings
+        self._command_publisher = self.create_publisher(JointState, s.joint_command_topic, 10)
+        self._status_publisher = self.create_publisher(DiagnosticStatus, s.predictor_status_topic, 10)
+        self.create_subscription(UInt8MultiArray, s.snapshot_topic, self._on_snapshot, SNAPSHOT_QOS)
+        self.create_subscription(PointStamped, s.target_topic, self._on_target, 10)
+        self.create_timer(1.0 / s.status_rate_hz, self.publish_status)
+        self.get_logger().info(
+            f"waiting for a model on '{s.snapshot_topic}': no joint command is published until one arrives"
+        )
+
+    @property
+    def snapshot_age(self) -> float:
+        """Seconds since the snapshot in use was published (inf without one)."""
+        if self.snapshot is None:
+            return float("inf")
+        return (time.time_ns() - self._snapshot_source_ns) * 1e-9
+
+    def _on_snapshot(self, message: UInt8MultiArray, info) -> None:
+        try:
+            snapshot = snapshot_from_message(message)
+        except MessageError as err:
+            self.drops.drop("snapshot", str(err))
+            return
+        expected = (self.settings.workspace_dim, self._encoder.output_dim)
+        if (snapshot.input_dim, snapshot.output_dim) != expected:
+            self.drops.drop(
+                "snapshot",
+                f"maps {snapshot.input_dim} -> {snapshot.output_dim} dimensions, expected {expected[0]} -> "
+                f"{expected[1]}",
+            )
+            return
+        first = self.snapshot is None
+        self.snapshot = snapshot
+        self._snapshot_source_ns = info["source_timestamp"]
+        self.num_snapshots += 1
+        if first:
+            self.get_logger().info(f"first model received ({snapshot.num_models} local model(s)): serving")
+            self.publish_status()
+
+    def _on_target(self, message: PointStamped) -> None:
+        s = self.settings
+        try:
+            check_age(message.header.stamp, self.get_clock().now().nanoseconds, s.max_command_age)
+            x = point_from_message(message, s.workspace_dim)
+        except MessageError as err:
+            self.drops.drop("target", str(err))
+            return
+        if self.snapshot is None:
+            self.drops.drop("target", "no model yet")
+            return
+        mean, _ = self.snapshot.predict(x[np.newaxis, :])
+        q = self._encoder.decode(mean)[0]
+        if self._previous_command is not None:
+            q = self._previous_command + s.lowpass_coefficient * (q - self._previous_command)
+        q = np.clip(q, s.joint_limits[:, 0], s.joint_limits[:, 1])
+        self._previous_command = q
+        self._command_publisher.publish(
+            joint_state_message(s.joint_names, q, stamp_nanoseconds(message.header.stamp))
+        )
+        self.num_served += 1
+
+    def publish_status(self) -> None:
+        """Publish the predictor's status: whether it has a model, its age, whether it is stale."""
+        age = self.snapshot_age
+        trainers = self.count_publishers(self.settings.snapshot_topic)
+        stale = age > self.settings.max_snapshot_age
+        if self.snapshot is None:
+            level, text = WARN, "no model yet: publishing no joint command"
+        elif stale:
+            level = WARN
+            text = (
+                f"stale model: the snapshot in use is {age:.1f} s old (max_snapshot_age "
+                f"{self.settings.max_snapshot_age:g} s); {trainers} trainer(s) publishing"
+            )
+        else:
+            level, text = OK, "serving"
+        if self.snapshot is not None and stale:
+            self.get_logger().warning(text, throttle_duration_sec=5.0)
+        values = {
+            "has_model": self.snapshot is not None,
+            "stale": self.snapshot is not None and stale,
+            "snapshot_age": f"{age:.3f}",
+            "snapshot_published_ns": self._snapshot_source_ns,
+            "num_models": 0 if self.snapshot is None else self.snapshot.num_models,
+            "snapshots_received": self.num_snapshots,
+            "trainer_publishers": trainers,
+            "commands_served": self.num_served,
+            **self.drops.values(),
+        }
+        self._status_publisher.publish(status_message(self.get_name(), level, text, values))

@@ -1,0 +1,329 @@
+"""``TrainerNode``: the robot's measured joint states and end-effector positions in, snapshots out.
+
+The node pairs the two measurement streams by timestamp (:class:`~solar_gp.ros.pairing.TimestampPairer`),
+learns the pairs in the parallel runtime's trainer process (:class:`~solar_gp.teleop.runtime.Trainer`)
+and publishes each new :class:`~solar_gp.local.snapshot.PredictorSnapshot` on the snapshot topic,
+transient-local, in the package's saved format.
+
+Starting without a model, it first babbles: it commands poses jittered about the arm's first measured
+pose (the paper's initialisation, ``num_init`` poses within ``init_jitter_degrees``) and initialises
+the model on the pairs measured there. With ``checkpoint_path`` set, the trainer process saves the
+model there after every update, and a trainer started again loads it and resumes where the last
+published snapshot left off. The ``learning`` parameter pauses learning at run time: the pairs waiting
+are learned, the final snapshot published, and new pairs ignored until it is set again.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import multiprocessing.forkserver
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt8MultiArray
+
+from ..encoding import AngleEncoder
+from ..experiment.runner import MODELS, TeleopConfig, build_model, build_robot
+from ..teleop.runtime import Trainer
+from .messages import (
+    MessageError,
+    check_age,
+    joint_state_message,
+    joints_from_message,
+    point_from_message,
+    snapshot_message,
+    stamp_nanoseconds,
+)
+from .pairing import TimestampPairer
+from .parameters import declare, trainer_defaults
+from .predictor import SNAPSHOT_QOS
+from .status import OK, WARN, DropLog, status_message
+
+__all__ = ["TrainerNode"]
+
+_TRAINER_MODULES = ["solar_gp.ros.trainer", "solar_gp.teleop.runtime", "solar_gp.local"]
+"""What the fork server imports once, so that each trainer process it forks starts at once."""
+
+
+class TrainerNode(Node):
+    """Learn from the robot's measurements in a trainer process; publish every new snapshot.
+
+    :param config: the teleoperation config: robot, model, loop settings (the parameters' defaults).
+    :param node_name: the ROS node name.
+    :param start_method: ``multiprocessing`` start method of the trainer process. The default,
+        ``"forkserver"``, forks it from a clean server process started (and importing the package)
+        when the node starts, so the trainer process is up at once when the model is ready; forking
+        this process itself (``"fork"``) is unsafe while the middleware's threads run.
+    :param kwargs: passed to :class:`rclpy.node.Node`.
+    """
+
+    def __init__(
+        self,
+        config: TeleopConfig,
+        *,
+        node_name: str = "solar_gp_trainer",
+        start_method: str = "forkserver",
+        **kwargs,
+    ) -> None:
+        super().__init__(node_name, **kwargs)
+        self.robot = build_robot(config.robot)
+        s = self.settings = declare(self, trainer_defaults(config))
+        if len(s.joint_names) != self.robot.num_joints:
+            raise ValueError(f"joint_names must name the arm's {self.robot.num_joints} joints, got {s.joint_names}")
+        model_class = MODELS.get(config.model.kind)
+        if model_class is None or not hasattr(model_class, "snapshot"):
+            raise ValueError(f"model.kind must be a model with snapshots (solar), got {config.model.kind!r}")
+        if s.checkpoint_path and not hasattr(model_class, "load"):
+            raise ValueError(f"checkpoint_path is set but {model_class.__name__} cannot be saved")
+        self._config = config
+        self._model_class = model_class
+        self._start_method = start_method
+        if start_method == "forkserver":
+            multiprocessing.set_forkserver_preload(_TRAINER_MODULES)
+            multiprocessing.forkserver.ensure_running()
+        self._encoder = AngleEncoder(self.robot.num_joints)
+        self._rng = np.random.default_rng(s.seed)
+        self._pairer = TimestampPairer(tolerance=s.pair_tolerance, horizon=max(1.0, s.pair_tolerance))
+        self.model = None
+        """The model, once initialised or loaded (while learning, the trainer process holds its copy)."""
+        self.learning = s.learning
+        self._trainer: Trainer | None = None
+        self._unlearned = (np.empty((0, self.robot.workspace_dim)), np.empty((0, self._encoder.output_dim)))
+        self._init_pairs: list[tuple[np.ndarray, np.ndarray]] = []
+        self._last_q: np.ndarray | None = None
+        self._babble_centre: np.ndarray | None = None
+        self._published = None
+        self._reports_seen = 0
+        self.counts = dict.fromkeys(("pairs", "repeated", "paused", "submitted", "updates", "failed"), 0)
+        self.num_published = 0
+        self.drops = DropLog(self.get_logger())
+
+        self._snapshot_publisher = self.create_publisher(UInt8MultiArray, s.snapshot_topic, SNAPSHOT_QOS)
+        self._status_publisher = self.create_publisher(DiagnosticStatus, s.trainer_status_topic, 10)
+        self._command_publisher = self.create_publisher(JointState, s.joint_command_topic, 10)
+        self.create_subscription(JointState, s.joint_states_topic, self._on_joint_state, 100)
+        self.create_subscription(PointStamped, s.reached_topic, self._on_reached, 100)
+        self.create_timer(1.0 / s.poll_rate_hz, self._poll)
+        self.create_timer(1.0 / s.status_rate_hz, self.publish_status)
+        self._babble_timer = self.create_timer(1.0 / s.babble_rate_hz, self._babble) if s.babble else None
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        if s.checkpoint_path and Path(s.checkpoint_path).exists():
+            self.model = model_class.load(s.checkpoint_path)
+            self.get_logger().info(
+                f"resumed from {s.checkpoint_path}: {self.model.num_models} local model(s)"
+            )
+            self._stop_babbling()
+            if self.learning:
+                self._start_trainer()
+            else:
+                self._publish(self.model.snapshot())
+        else:
+            self.get_logger().info(
+                f"no model yet: initialising on the first {s.num_init} measured pairs"
+                + (" (babbling about the first measured pose)" if s.babble else "")
+            )
+
+    def _on_joint_state(self, message: JointState) -> None:
+        try:
+            check_age(message.header.stamp, self.get_clock().now().nanoseconds, self.settings.max_message_age)
+            q = joints_from_message(message, self.settings.joint_names)
+        except MessageError as err:
+            self.drops.drop("joint_states", str(err))
+            return
+        if self._babble_centre is None:
+            self._babble_centre = q
+        pair = self._pairer.add_joints(stamp_nanoseconds(message.header.stamp), q)
+        if pair is not None:
+            self._learn(*pair)
+
+    def _on_reached(self, message: PointStamped) -> None:
+        try:
+            check_age(message.header.stamp, self.get_clock().now().nanoseconds, self.settings.max_message_age)
+            x = point_from_message(message, self.robot.workspace_dim)
+        except MessageError as err:
+            self.drops.drop("reached", str(err))
+            return
+        pair = self._pairer.add_position(stamp_nanoseconds(message.header.stamp), x)
+        if pair is not None:
+            self._learn(*pair)
+
+    def _learn(self, x: np.ndarray, q: np.ndarray) -> None:
+        """Learn one measured pair: position x [d], joint angles q [n]."""
+        self.counts["pairs"] += 1
+        if not self.learning:
+            self.counts["paused"] += 1
+            return
+        if self._last_q is not None and np.max(np.abs(q - self._last_q)) < self.settings.min_joint_change:
+            self.counts["repeated"] += 1
+            return
+        self._last_q = q
+        if self.model is None:
+            self._init_pairs.append((x, q))
+            if len(self._init_pairs) >= self.settings.num_init:
+                self._initialize()
+            return
+        self._trainer.submit(x[np.newaxis, :], self._encoder.encode(q[np.newaxis, :]))
+        self.counts["submitted"] += 1
+
+    def _initialize(self) -> None:
+        X = np.array([x for x, _ in self._init_pairs])
+        Q = np.array([q for _, q in self._init_pairs])
+        np.random.seed(self.settings.seed)
+        model = build_model(self._config.model, self.settings.seed)
+        model.initialize(X, self._encoder.encode(Q))
+        self.model = model
+        self._init_pairs.clear()
+        self._stop_babbling()
+        self.get_logger().info(f"model initialised on {X.shape[0]} measured pairs")
+        self._start_trainer()
+
+    def _start_trainer(self) -> None:
+        path = self.settings.checkpoint_path
+        if path:
+            self.model.save(path)
+        model = _CheckpointedModel(self.model, path) if path else self.model
+        self._trainer = Trainer(model, min_batch=self.settings.min_batch, start_method=self._start_method)
+        self._reports_seen = 0
+        self._publish(self._trainer.snapshot())
+        X, Y = self._unlearned
+        if X.shape[0]:
+            self._trainer.submit(X, Y)
+            self._unlearned = (X[:0], Y[:0])
+
+    def _stop_training(self) -> None:
+        """Learn what waits, take the model back from the trainer process, publish its snapshot."""
+        trainer, self._trainer = self._trainer, None
+        closed = trainer.close()
+        self._account(trainer)
+        self.model = closed.model if isinstance(closed, _CheckpointedModel) else closed
+        self._unlearned = trainer.unlearned
+        self._publish(self.model.snapshot())
+
+    def _poll(self) -> None:
+        """Publish the trainer's newest snapshot, if new (raises TrainerError if the process failed)."""
+        if self._trainer is None:
+            return
+        snapshot = self._trainer.snapshot()
+        self._account(self._trainer)
+        if snapshot is not self._published:
+            self._publish(snapshot)
+
+    def _account(self, trainer: Trainer) -> None:
+        for report in trainer.reports[self._reports_seen :]:
+            if report.failed:
+                self.counts["failed"] += 1
+                self.get_logger().warning(
+                    f"an update of {report.num_pairs} pair(s) failed ({report.message}); they are kept"
+                )
+            else:
+                self.counts["updates"] += 1
+        self._reports_seen = len(trainer.reports)
+
+    def _publish(self, snapshot) -> None:
+        self._snapshot_publisher.publish(snapshot_message(snapshot))
+        self._published = snapshot
+        self.num_published += 1
+
+    def _babble(self) -> None:
+        """Command one pose jittered about the first measured pose (until the model is initialised)."""
+        if self._babble_centre is None or self.model is not None or not self.learning:
+            return
+        s = self.settings
+        q = self.robot.jitter(self._babble_centre, 1, s.init_jitter_degrees, self._rng)[0]
+        q = np.clip(q, s.joint_limits[:, 0], s.joint_limits[:, 1])
+        self._command_publisher.publish(joint_state_message(s.joint_names, q, self.get_clock().now().nanoseconds))
+
+    def _stop_babbling(self) -> None:
+        if self._babble_timer is not None:
+            self._babble_timer.cancel()
+
+    def _check_parameters(self, parameters) -> SetParametersResult:
+        fixed = [p.name for p in parameters if p.name != "learning"]
+        if fixed:
+            return SetParametersResult(
+                successful=False, reason=f"{fixed} are read at start; only 'learning' changes at run time"
+            )
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters) -> None:
+        for parameter in parameters:
+            if parameter.name == "learning" and parameter.value != self.learning:
+                self.learning = parameter.value
+                self.get_logger().info("learning resumed" if self.learning else "learning paused")
+                if self.model is not None and self.learning:
+                    self._start_trainer()
+                elif self._trainer is not None:
+                    self._stop_training()
+        self.publish_status()
+
+    def publish_status(self) -> None:
+        """Publish the trainer's status: learning or not, pairs, updates, snapshots published."""
+        if self.model is None:
+            level = WARN
+            text = f"no model yet: {len(self._init_pairs)} of {self.settings.num_init} initial pairs"
+        else:
+            level, text = OK, "learning" if self.learning else "paused"
+        values = {
+            "learning": self.learning,
+            "has_model": self.model is not None,
+            "num_models": 0 if self._published is None else self._published.num_models,
+            "initial_pairs": len(self._init_pairs),
+            **{f"{name}_pairs" if name not in ("updates", "failed") else name: n for name, n in self.counts.items()},
+            "unpaired": self._pairer.num_unpaired,
+            "snapshots_published": self.num_published,
+            **self.drops.values(),
+        }
+        self._status_publisher.publish(status_message(self.get_name(), level, text, values))
+
+    def destroy_node(self) -> None:
+        """Stop the trainer process (the checkpoint holds the model of the last update), then the node."""
+        if self._trainer is not None:
+            self._trainer.terminate()
+            self._trainer = None
+        super().destroy_node()
+
+
+class _CheckpointedModel:
+    """A model that saves itself after every successful update (in the trainer process, off the node;
+    the file is replaced atomically, so a crash leaves the previous checkpoint whole).
+
+    :param model: an initialised model with ``save``.
+    :param path: where the checkpoint goes.
+    """
+
+    def __init__(self, model, path: str) -> None:
+        self.model = model
+        self.path = path
+
+    def update(self, X, Y) -> None:
+        self.model.update(X, Y)
+        self.model.save(self.path)
+
+    def predict(self, X):
+        return self.model.predict(X)
+
+    def snapshot(self):
+        return self.model.snapshot()
+
+    @property
+    def is_initialized(self) -> bool:
+        return self.model.is_initialized
+
+    @property
+    def num_models(self) -> int:
+        return self.model.num_models
+
+    @property
+    def input_dim(self) -> int:
+        return self.model.input_dim
+
+    @property
+    def output_dim(self) -> int:
+        return self.model.output_dim
