@@ -247,7 +247,7 @@ def _ros_demo(args: argparse.Namespace) -> int:
     trainer = result.trainer_status
     print(
         f"trainer: {trainer.get('updates')} updates, {trainer.get('num_models')} local model(s), "
-        f"{trainer.get('submitted_pairs')} pairs learned, {trainer.get('snapshots_published')} snapshots"
+        f"{trainer.get('learned_pairs')} pairs learned, {trainer.get('snapshots_published')} snapshots"
     )
     for training, label in ((True, "training passes (trainer busy)"), (False, "frozen pass")):
         if (result.num_train_passes > 0) if training else config.loop.frozen_pass:

@@ -33,7 +33,7 @@ from .messages import MessageError, joints_from_message, point_message, stamp_na
 from .parameters import DEFAULT_RATE_HZ, TOPICS, robot_defaults
 from .status import status_values
 
-__all__ = ["TRAINER_NICENESS", "DemoResult", "TesterNode", "isolated_context", "run_demo"]
+__all__ = ["TRAINER_NICENESS", "DemoResult", "DemoTester", "isolated_context", "run_demo"]
 
 TRAINER_NICENESS = 10
 """The demo runs the trainer at this nice value, so the predictor gets the CPU first."""
@@ -49,7 +49,7 @@ class DemoResult:
 
     :param pass_rmse: [P] RMSE of the tracking error ``||x_t - FK(q_t)||`` of each pass [m].
     :param latencies: P arrays of the seconds from each command to its joint command.
-    :param unanswered: [P] commands of each pass that got no joint command within their tick.
+    :param unanswered: [P] commands of each pass that got no joint command.
     :param num_train_passes: passes with the trainer learning.
     :param trainer_status: the trainer's last status values.
     :param predictor_status: the predictor's last status values.
@@ -69,7 +69,7 @@ class DemoResult:
         return float(np.percentile(values, 50)), float(np.percentile(values, 99))
 
 
-class TesterNode(Node):
+class DemoTester(Node):
     """The demo's tester: commands targets, records the joint commands, reads the nodes' status.
 
     :param config: the teleoperation config (robot and joint names).
@@ -89,7 +89,8 @@ class TesterNode(Node):
         super().__init__("solar_gp_tester", **kwargs)
         self.robot = build_robot(config.robot)
         self._joint_names = robot_defaults(config)["joint_names"]
-        self._processes = tuple(processes)
+        self.processes = list(processes)
+        """The node processes checked while waiting (a dead one raises :class:`NodeFailure`)."""
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self)
         self._target_publisher = self.create_publisher(PointStamped, TOPICS["target_topic"], 10)
@@ -132,7 +133,7 @@ class TesterNode(Node):
         """Spin until ``condition()`` holds; :class:`NodeFailure` naming ``what`` after ``timeout`` s."""
         deadline = time.monotonic() + timeout
         while not condition():
-            for process in self._processes:
+            for process in self.processes:
                 process.check()
             if time.monotonic() > deadline:
                 raise NodeFailure(f"timed out after {timeout:g} s waiting for {what}")
@@ -144,32 +145,37 @@ class TesterNode(Node):
         while (remaining := deadline - time.perf_counter()) > 0:
             self._executor.spin_once(timeout_sec=remaining)
 
-    def stream(self, waypoints: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray, int]:
+    def stream(self, waypoints: np.ndarray, rate_hz: float, *, settle: float = 0.2):
         """Command each waypoint [d] in turn, one per tick of ``rate_hz``.
 
-        :returns: the tracking errors [P] (of the joint command each target got; of the arm's pose
-            before the first), the latencies [s] of the answered targets and the unanswered count.
+        The tracking error of a target is that of the joint command it got within its tick (of the
+        arm's previous command or pose otherwise); latencies count answers up to ``settle`` s after
+        the last tick too.
+
+        :returns: ``(errors, latencies, unanswered)``: the tracking errors [P] [m], the latency [s] of
+            each answered target, and the number of targets never answered.
         """
-        for process in self._processes:
+        for process in self.processes:
             process.check()
         q = self.arm_pose
-        errors, latencies, unanswered = np.empty(waypoints.shape[0]), [], 0
+        errors = np.empty(waypoints.shape[0])
         period = 1.0 / rate_hz
+        sent: dict[int, float] = {}
         start = time.perf_counter()
         for i, x in enumerate(waypoints):
             stamp = self.get_clock().now().nanoseconds
-            self._sent[stamp] = time.perf_counter()
+            sent[stamp] = self._sent[stamp] = time.perf_counter()
             self._target_publisher.publish(point_message(x, stamp, "base"))
             self.spin_for(start + (i + 1) * period - time.perf_counter())
-            answer = self._answers.pop(stamp, None)
-            if answer is None:
-                unanswered += 1
-            else:
-                latencies.append(answer[0] - self._sent[stamp])
-                q = answer[1]
-            del self._sent[stamp]
+            if stamp in self._answers:
+                q = self._answers[stamp][1]
             errors[i] = np.linalg.norm(x - self.robot.fk(q)[0])
-        return errors, np.array(latencies), unanswered
+        self.spin_for(settle)
+        answers = {stamp: self._answers.pop(stamp) for stamp in sent if stamp in self._answers}
+        for stamp in sent:
+            del self._sent[stamp]
+        latencies = np.array([answers[stamp][0] - sent[stamp] for stamp in sorted(answers)])
+        return errors, latencies, len(sent) - len(answers)
 
     def set_learning(self, learning: bool, timeout: float) -> None:
         """Set the trainer's ``learning`` parameter; returns once the trainer has applied it."""
@@ -241,7 +247,7 @@ def run_demo(
     ]
     try:
         with isolated_context(domain_id) as context:
-            tester = TesterNode(config, processes=processes, context=context)
+            tester = DemoTester(config, processes=processes, context=context)
             try:
                 return _stream_passes(tester, config, rate_hz, init_timeout, pause_timeout)
             finally:
@@ -251,7 +257,7 @@ def run_demo(
             process.stop()
 
 
-def _stream_passes(tester: TesterNode, config: TeleopConfig, rate_hz: float, init_timeout, pause_timeout):
+def _stream_passes(tester: DemoTester, config: TeleopConfig, rate_hz: float, init_timeout, pause_timeout):
     """The demo's protocol on a started graph (see :func:`run_demo`)."""
     robot = tester.robot
     waypoints = build_waypoints(config.trajectory, robot.fk(np.asarray(config.q0, dtype=float))[0])

@@ -9,6 +9,7 @@ joint command, and says so in its log and its status.
 from __future__ import annotations
 
 import time
+from collections import deque
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -63,6 +64,7 @@ class PredictorNode(Node):
         self._snapshot_source_ns = 0
         self._previous_command: np.ndarray | None = None
         self.num_served = 0
+        self._handling_seconds: deque[float] = deque(maxlen=1000)
         self.num_snapshots = 0
         self.drops = DropLog(self.get_logger())
         s = self.settings
@@ -105,6 +107,7 @@ class PredictorNode(Node):
             self.publish_status()
 
     def _on_target(self, message: PointStamped) -> None:
+        start = time.perf_counter()
         s = self.settings
         try:
             check_age(message.header.stamp, self.get_clock().now().nanoseconds, s.max_command_age)
@@ -125,6 +128,7 @@ class PredictorNode(Node):
             joint_state_message(s.joint_names, q, stamp_nanoseconds(message.header.stamp))
         )
         self.num_served += 1
+        self._handling_seconds.append(time.perf_counter() - start)
 
     def publish_status(self) -> None:
         """Publish the predictor's status: whether it has a model, its age, whether it is stale."""
@@ -152,6 +156,15 @@ class PredictorNode(Node):
             "snapshots_received": self.num_snapshots,
             "trainer_publishers": trainers,
             "commands_served": self.num_served,
+            **_percentiles_ms("handling", self._handling_seconds),
             **self.drops.values(),
         }
         self._status_publisher.publish(status_message(self.get_name(), level, text, values))
+
+
+def _percentiles_ms(name: str, seconds) -> dict:
+    """``<name>_p50_ms`` and ``<name>_p99_ms`` of ``seconds`` (empty strings without any)."""
+    if not seconds:
+        return {f"{name}_p50_ms": "", f"{name}_p99_ms": ""}
+    p50, p99 = np.percentile(np.fromiter(seconds, float), [50, 99]) * 1e3
+    return {f"{name}_p50_ms": f"{p50:.3f}", f"{name}_p99_ms": f"{p99:.3f}"}

@@ -16,6 +16,7 @@ are learned, the final snapshot published, and new pairs ignored until it is set
 from __future__ import annotations
 
 import multiprocessing
+from concurrent.futures import Future, ThreadPoolExecutor
 import multiprocessing.forkserver
 from pathlib import Path
 
@@ -93,13 +94,18 @@ class TrainerNode(Node):
         """The model, once initialised or loaded (while learning, the trainer process holds its copy)."""
         self.learning = s.learning
         self._trainer: Trainer | None = None
-        self._unlearned = (np.empty((0, self.robot.workspace_dim)), np.empty((0, self._encoder.output_dim)))
+        self._starting: Future | None = None
+        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix=node_name)
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
         self._init_pairs: list[tuple[np.ndarray, np.ndarray]] = []
         self._last_q: np.ndarray | None = None
         self._babble_centre: np.ndarray | None = None
         self._published = None
         self._reports_seen = 0
-        self.counts = dict.fromkeys(("pairs", "repeated", "paused", "submitted", "updates", "failed"), 0)
+        self.counts = dict.fromkeys(
+            ("pairs", "repeated_pairs", "paused_pairs", "learned_pairs", "updates", "failed_updates"), 0
+        )
+        """Pairs measured; of them, skipped as repeats or while paused, and sent to be learned; updates."""
         self.num_published = 0
         self.drops = DropLog(self.get_logger())
 
@@ -120,10 +126,9 @@ class TrainerNode(Node):
                 f"resumed from {s.checkpoint_path}: {self.model.num_models} local model(s)"
             )
             self._stop_babbling()
+            self._publish(self.model.snapshot())
             if self.learning:
                 self._start_trainer()
-            else:
-                self._publish(self.model.snapshot())
         else:
             self.get_logger().info(
                 f"no model yet: initialising on the first {s.num_init} measured pairs"
@@ -158,56 +163,77 @@ class TrainerNode(Node):
         """Learn one measured pair: position x [d], joint angles q [n]."""
         self.counts["pairs"] += 1
         if not self.learning:
-            self.counts["paused"] += 1
+            self.counts["paused_pairs"] += 1
             return
         if self._last_q is not None and np.max(np.abs(q - self._last_q)) < self.settings.min_joint_change:
-            self.counts["repeated"] += 1
+            self.counts["repeated_pairs"] += 1
             return
         self._last_q = q
-        if self.model is None:
+        if self.model is None and self._starting is None:
             self._init_pairs.append((x, q))
             if len(self._init_pairs) >= self.settings.num_init:
                 self._initialize()
             return
-        self._trainer.submit(x[np.newaxis, :], self._encoder.encode(q[np.newaxis, :]))
-        self.counts["submitted"] += 1
+        X, Y = x[np.newaxis, :], self._encoder.encode(q[np.newaxis, :])
+        if self._trainer is None:
+            self._pending.append((X, Y))
+        else:
+            self._trainer.submit(X, Y)
+        self.counts["learned_pairs"] += 1
 
     def _initialize(self) -> None:
+        """Initialise a model on the initial pairs and start its trainer process, in the background."""
         X = np.array([x for x, _ in self._init_pairs])
-        Q = np.array([q for _, q in self._init_pairs])
-        np.random.seed(self.settings.seed)
-        model = build_model(self._config.model, self.settings.seed)
-        model.initialize(X, self._encoder.encode(Q))
-        self.model = model
+        Y = self._encoder.encode(np.array([q for _, q in self._init_pairs]))
         self._init_pairs.clear()
         self._stop_babbling()
-        self.get_logger().info(f"model initialised on {X.shape[0]} measured pairs")
-        self._start_trainer()
+        self._starting = self._background.submit(self._new_trainer, X, Y)
 
     def _start_trainer(self) -> None:
+        """Start a trainer process on the model, in the background (pairs wait until it is up)."""
+        self._starting = self._background.submit(self._new_trainer, None, None)
+
+    def _new_trainer(self, X, Y) -> tuple:
+        """In the background thread: the model (initialised on X, Y if given) and its trainer."""
+        model = self.model
+        if X is not None:
+            np.random.seed(self.settings.seed)
+            model = build_model(self._config.model, self.settings.seed)
+            model.initialize(X, Y)
+            self.get_logger().info(f"model initialised on {X.shape[0]} measured pairs")
         path = self.settings.checkpoint_path
         if path:
-            self.model.save(path)
-        model = _CheckpointedModel(self.model, path) if path else self.model
-        self._trainer = Trainer(model, min_batch=self.settings.min_batch, start_method=self._start_method)
+            model.save(path)
+        learner = _CheckpointedModel(model, path) if path else model
+        return model, Trainer(learner, min_batch=self.settings.min_batch, start_method=self._start_method)
+
+    def _finish_starting(self) -> None:
+        """Take the started trainer (re-raising what failed), publish its snapshot, send the waiting pairs."""
+        starting, self._starting = self._starting, None
+        self.model, self._trainer = starting.result()
         self._reports_seen = 0
         self._publish(self._trainer.snapshot())
-        X, Y = self._unlearned
-        if X.shape[0]:
+        for X, Y in self._pending:
             self._trainer.submit(X, Y)
-            self._unlearned = (X[:0], Y[:0])
+        self._pending.clear()
 
     def _stop_training(self) -> None:
         """Learn what waits, take the model back from the trainer process, publish its snapshot."""
+        if self._starting is not None:
+            self._starting.result()
+            self._finish_starting()
         trainer, self._trainer = self._trainer, None
         closed = trainer.close()
         self._account(trainer)
         self.model = closed.model if isinstance(closed, _CheckpointedModel) else closed
-        self._unlearned = trainer.unlearned
+        if trainer.unlearned[0].shape[0]:
+            self._pending.append(trainer.unlearned)
         self._publish(self.model.snapshot())
 
     def _poll(self) -> None:
         """Publish the trainer's newest snapshot, if new (raises TrainerError if the process failed)."""
+        if self._starting is not None and self._starting.done():
+            self._finish_starting()
         if self._trainer is None:
             return
         snapshot = self._trainer.snapshot()
@@ -218,7 +244,7 @@ class TrainerNode(Node):
     def _account(self, trainer: Trainer) -> None:
         for report in trainer.reports[self._reports_seen :]:
             if report.failed:
-                self.counts["failed"] += 1
+                self.counts["failed_updates"] += 1
                 self.get_logger().warning(
                     f"an update of {report.num_pairs} pair(s) failed ({report.message}); they are kept"
                 )
@@ -257,9 +283,9 @@ class TrainerNode(Node):
             if parameter.name == "learning" and parameter.value != self.learning:
                 self.learning = parameter.value
                 self.get_logger().info("learning resumed" if self.learning else "learning paused")
-                if self.model is not None and self.learning:
+                if self.learning and self.model is not None and self._starting is None:
                     self._start_trainer()
-                elif self._trainer is not None:
+                elif not self.learning and (self._trainer is not None or self._starting is not None):
                     self._stop_training()
         self.publish_status()
 
@@ -275,7 +301,7 @@ class TrainerNode(Node):
             "has_model": self.model is not None,
             "num_models": 0 if self._published is None else self._published.num_models,
             "initial_pairs": len(self._init_pairs),
-            **{f"{name}_pairs" if name not in ("updates", "failed") else name: n for name, n in self.counts.items()},
+            **self.counts,
             "unpaired": self._pairer.num_unpaired,
             "snapshots_published": self.num_published,
             **self.drops.values(),
@@ -284,9 +310,12 @@ class TrainerNode(Node):
 
     def destroy_node(self) -> None:
         """Stop the trainer process (the checkpoint holds the model of the last update), then the node."""
+        if self._starting is not None:
+            self._starting.result()[1].terminate()
         if self._trainer is not None:
             self._trainer.terminate()
             self._trainer = None
+        self._background.shutdown()
         super().destroy_node()
 
 

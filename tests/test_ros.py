@@ -1,0 +1,410 @@
+"""Tests of solar_gp.ros: message checks, pairing, and the nodes over the real middleware.
+
+Every graph runs on its own domain id with discovery kept on this host (``isolated_context``,
+``isolated_environment``). Unit tests build messages directly; node tests spin nodes in this process or
+start them as processes of their own (``NodeProcess``), as a robot would run them.
+"""
+
+import math
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PointStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import MultiArrayDimension, UInt8MultiArray
+
+from solar_gp.experiment.config import load_config
+from solar_gp.experiment.runner import TeleopConfig, build_robot, build_waypoints, run_case, shrunk
+from solar_gp.local import SolarGP
+from solar_gp.local.snapshot import PredictorSnapshot
+from solar_gp.ros import PredictorNode, TrainerNode
+from solar_gp.ros.demo import DemoTester, isolated_context, run_demo
+from solar_gp.ros.launch import NodeFailure, NodeProcess, isolated_environment, write_config
+from solar_gp.ros.messages import (
+    MessageError,
+    check_age,
+    joint_state_message,
+    joints_from_message,
+    point_from_message,
+    point_message,
+    snapshot_from_message,
+    snapshot_message,
+    stamp_message,
+    stamp_nanoseconds,
+)
+from solar_gp.ros.pairing import TimestampPairer
+from solar_gp.ros.parameters import predictor_defaults, sim_arm_defaults, trainer_defaults
+from solar_gp.ros.predictor import SNAPSHOT_QOS
+from solar_gp.ros.status import status_values
+
+PENTAGON = os.path.join(os.path.dirname(__file__), os.pardir, "configs", "table1", "pentagon.yaml")
+
+_DOMAIN_BASE = os.getpid() % 10 * 5
+"""Each test run takes five domain ids of its own (0..49; the demo's default ids are 50..99)."""
+
+
+def _domain(offset: int) -> int:
+    return _DOMAIN_BASE + offset
+
+
+def _solar_snapshot() -> PredictorSnapshot:
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (30, 2))
+    q = np.column_stack([X.sum(1), X[:, 0] - X[:, 1], X[:, 1]])
+    model = SolarGP(num_inducing=10, max_iters=5, seed=0)
+    model.initialize(X, np.hstack([np.sin(q), np.cos(q)]))
+    return model.snapshot()
+
+
+# ------------------------------------------------------------------------------------------- messages
+
+
+def test_stamps_round_trip_through_time_messages():
+    for ns in (1, 1_500_000_000, 1_797_331_406_426_663_464):
+        assert stamp_nanoseconds(stamp_message(ns)) == ns
+
+
+def test_check_age_accepts_fresh_and_rejects_stale_future_and_unset_stamps():
+    now = 1_000 * 10**9
+    assert check_age(stamp_message(now - 10**8), now, 0.5) == pytest.approx(0.1)
+    with pytest.raises(MessageError, match="stale"):
+        check_age(stamp_message(now - 10**9), now, 0.5)
+    with pytest.raises(MessageError, match="future"):
+        check_age(stamp_message(now + 10**9), now, 0.5)
+    with pytest.raises(MessageError, match="unset"):
+        check_age(stamp_message(0), now, 0.5)
+
+
+def test_points_round_trip_in_two_and_three_dimensions():
+    planar = point_message([0.1, -0.2], 5, "base")
+    assert planar.header.frame_id == "base" and planar.point.z == 0.0
+    np.testing.assert_array_equal(point_from_message(planar, 2), [0.1, -0.2])
+    spatial = point_message([0.1, -0.2, 0.3], 5, "base")
+    np.testing.assert_array_equal(point_from_message(spatial, 3), [0.1, -0.2, 0.3])
+
+
+def test_point_with_nan_is_rejected_but_unused_z_is_ignored():
+    message = point_message([0.1, 0.2], 5, "base")
+    message.point.z = math.nan
+    np.testing.assert_array_equal(point_from_message(message, 2), [0.1, 0.2])
+    with pytest.raises(MessageError, match="not finite"):
+        point_from_message(message, 3)
+
+
+def test_joints_are_taken_by_name_from_a_whole_robot_state():
+    message = joint_state_message(["head", "q3", "q1", "q2"], [9.0, 0.3, 0.1, 0.2], 5)
+    np.testing.assert_array_equal(joints_from_message(message, ["q1", "q2", "q3"]), [0.1, 0.2, 0.3])
+
+
+def test_unnamed_joints_must_match_the_joint_count():
+    message = JointState(position=[0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(joints_from_message(message, ["a", "b", "c"]), [0.1, 0.2, 0.3])
+    with pytest.raises(MessageError, match="expected 4"):
+        joints_from_message(message, ["a", "b", "c", "d"])
+
+
+@pytest.mark.parametrize(
+    "names, positions, match",
+    [
+        (["q1", "q2"], [0.1, 0.2], "missing"),
+        (["q1", "q2", "q3"], [0.1, 0.2], "3 joint names but 2 positions"),
+        (["q1", "q2", "q3"], [0.1, math.nan, 0.3], "not finite"),
+        (["q1", "q2", "q3"], [0.1, math.inf, 0.3], "not finite"),
+    ],
+)
+def test_malformed_joint_states_are_rejected(names, positions, match):
+    message = JointState(name=names, position=positions)
+    with pytest.raises(MessageError, match=match):
+        joints_from_message(message, ["q1", "q2", "q3"])
+
+
+def test_snapshot_message_round_trips_without_pickle():
+    snapshot = _solar_snapshot()
+    message = snapshot_message(snapshot)
+    assert message.layout.dim[0].size == len(message.data)
+    assert b"pickle" not in message.data.tobytes() and message.data.tobytes()[:2] == b"PK"  # an npz
+    received = snapshot_from_message(message)
+    X = np.random.default_rng(1).uniform(-1, 1, (5, 2))
+    for a, b in zip(snapshot.predict(X), received.predict(X)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_corrupted_or_foreign_snapshot_messages_are_rejected():
+    message = snapshot_message(_solar_snapshot())
+    data = bytearray(message.data.tobytes())
+    data[len(data) // 2] ^= 0xFF
+    message.data = bytes(data)
+    with pytest.raises(MessageError, match="do not load"):
+        snapshot_from_message(message)
+    foreign = UInt8MultiArray(data=b"abc")
+    foreign.layout.dim = [MultiArrayDimension(label="image", size=3, stride=3)]
+    with pytest.raises(MessageError, match="not a snapshot"):
+        snapshot_from_message(foreign)
+
+
+# -------------------------------------------------------------------------------------------- pairing
+
+
+def test_pairer_matches_the_closest_partner_within_the_tolerance():
+    pairer = TimestampPairer(tolerance=0.005)
+    q1, q2, x = np.array([1.0]), np.array([2.0]), np.array([0.5, 0.5])
+    assert pairer.add_joints(1_000_000_000, q1) is None
+    assert pairer.add_joints(1_004_000_000, q2) is None
+    pair = pairer.add_position(1_003_000_000, x)
+    assert pair[0] is x and pair[1] is q2
+
+
+def test_pairer_leaves_messages_too_far_apart_unpaired_and_forgets_them():
+    pairer = TimestampPairer(tolerance=0.005, horizon=1.0)
+    assert pairer.add_joints(1_000_000_000, np.array([1.0])) is None
+    assert pairer.add_position(1_010_000_000, np.zeros(2)) is None
+    assert pairer.num_unpaired == 0
+    assert pairer.add_joints(2_100_000_000, np.array([2.0])) is None
+    assert pairer.num_unpaired == 2  # both earlier messages waited longer than the horizon
+
+
+def test_pairer_rejects_bad_settings():
+    with pytest.raises(ValueError, match="tolerance"):
+        TimestampPairer(tolerance=-1.0)
+    with pytest.raises(ValueError, match="horizon"):
+        TimestampPairer(tolerance=0.5, horizon=0.1)
+
+
+# ---------------------------------------------------------------------------------------- parameters
+
+
+def test_parameter_defaults_come_from_the_config():
+    config = load_config(TeleopConfig, PENTAGON)
+    predictor, trainer, arm = predictor_defaults(config), trainer_defaults(config), sim_arm_defaults(config)
+    assert predictor["joint_names"] == ["q1", "q2", "q3"] == arm["joint_names"]
+    assert predictor["workspace_dim"] == 2 and predictor["lowpass_coefficient"] == 1.0
+    assert trainer["min_batch"] == config.loop.train_every and trainer["num_init"] == config.loop.num_init
+    assert arm["initial_positions"] == list(config.q0)
+    assert trainer["joint_states_topic"] == "joint_states" and predictor["target_topic"] == "solar_gp/target"
+
+
+# --------------------------------------------------------------------------- nodes in this process
+
+
+@pytest.fixture
+def graph():
+    """A context on an isolated graph, an executor, and a helper node to publish from."""
+    with isolated_context(_domain(0)) as context:
+        executor = SingleThreadedExecutor(context=context)
+        helper = Node("test_helper", context=context)
+        executor.add_node(helper)
+        nodes = [helper]
+
+        def add(node):
+            nodes.append(node)
+            executor.add_node(node)
+            return node
+
+        def spin(seconds=0.0, until=lambda: False):
+            deadline = time.monotonic() + seconds
+            while time.monotonic() < deadline and not until():
+                executor.spin_once(timeout_sec=0.02)
+
+        yield context, helper, add, spin
+        for node in nodes:
+            node.destroy_node()
+
+
+def test_topic_names_are_parameters(graph):
+    context, _, add, _ = graph
+    config = load_config(TeleopConfig, PENTAGON)
+    node = add(
+        PredictorNode(
+            config, context=context, parameter_overrides=[Parameter("target_topic", value="robot/goal")]
+        )
+    )
+    topics = {subscription.topic_name for subscription in node.subscriptions}
+    assert "/robot/goal" in topics and "/solar_gp/target" not in topics
+
+
+def test_predictor_publishes_nothing_without_a_model_and_drops_bad_targets(graph):
+    context, helper, add, spin = graph
+    config = load_config(TeleopConfig, PENTAGON)
+    predictor = add(PredictorNode(config, context=context))
+    commands, statuses = [], []
+    helper.create_subscription(JointState, "solar_gp/joint_command", commands.append, 10)
+    helper.create_subscription(
+        DiagnosticStatus, "solar_gp/predictor_status", statuses.append, 10
+    )
+    targets = helper.create_publisher(PointStamped, "solar_gp/target", 10)
+    snapshots = helper.create_publisher(UInt8MultiArray, "solar_gp/snapshot", SNAPSHOT_QOS)
+    spin(1.0, until=lambda: helper.count_subscribers("solar_gp/target") > 0)
+
+    now = helper.get_clock().now().nanoseconds
+    targets.publish(point_message([0.3, 0.5], now, "base"))
+    spin(2.0, until=lambda: statuses and status_values(statuses[-1])["has_model"] == "false")
+    spin(0.3)
+    assert not commands and predictor.drops.counts["target"] == 1
+    assert "no model" in statuses[-1].message
+
+    snapshots.publish(snapshot_message(_solar_snapshot()))
+    spin(3.0, until=lambda: predictor.snapshot is not None)
+    now = helper.get_clock().now().nanoseconds
+    nan_target = point_message([0.3, 0.5], now, "base")
+    nan_target.point.y = math.nan
+    for bad in (nan_target, point_message([0.3, 0.5], now - 5 * 10**9, "base")):
+        targets.publish(bad)
+    good = point_message([0.3, 0.5], now, "base")
+    targets.publish(good)
+    spin(3.0, until=lambda: commands)
+    spin(0.3)
+    assert len(commands) == 1 and predictor.drops.counts["target"] == 3
+    command = commands[0]
+    assert stamp_nanoseconds(command.header.stamp) == now and list(command.name) == ["q1", "q2", "q3"]
+    q = np.array(command.position)
+    expected = predictor.snapshot.predict(np.array([[0.3, 0.5]]))[0][0]
+    np.testing.assert_allclose(np.sin(q), expected[:3] / np.hypot(expected[:3], expected[3:]), atol=1e-12)
+
+
+def test_trainer_drops_malformed_and_stale_measurements_and_learns_only_good_pairs(graph):
+    context, helper, add, spin = graph
+    config = load_config(TeleopConfig, PENTAGON)
+    trainer = add(
+        TrainerNode(
+            config,
+            context=context,
+            parameter_overrides=[Parameter("babble", value=False), Parameter("num_init", value=100)],
+        )
+    )
+    joints = helper.create_publisher(JointState, "joint_states", 10)
+    reached = helper.create_publisher(PointStamped, "solar_gp/reached", 10)
+    spin(2.0, until=lambda: helper.count_subscribers("joint_states") and helper.count_subscribers("solar_gp/reached"))
+    robot = build_robot(config.robot)
+    names = ["q1", "q2", "q3"]
+    good = [np.array([0.3, 0.9, 0.9]) + 0.01 * k for k in range(4)]
+    now = helper.get_clock().now().nanoseconds
+    stamps = [now + k * 20_000_000 for k in range(12)]
+    for k, q in enumerate(good):  # good pairs: same stamp on both topics
+        joints.publish(joint_state_message(names, q, stamps[k]))
+        reached.publish(point_message(robot.fk(q)[0], stamps[k], "base"))
+    bad_joints = [
+        joint_state_message(names[:2], [0.1, 0.2], stamps[4]),  # wrong joint count
+        joint_state_message(names, [0.1, math.nan, 0.3], stamps[5]),  # NaN
+        joint_state_message(names, [0.1, 0.2, 0.3], now - 5 * 10**9),  # stale
+        JointState(position=[0.1, 0.2]),  # unnamed, wrong count (and unstamped)
+    ]
+    for k, message in enumerate(bad_joints):
+        joints.publish(message)
+        reached.publish(point_message([0.5, 0.5], stamps[4 + k], "base"))
+    nan_point = point_message([0.5, 0.5], stamps[9], "base")
+    nan_point.point.x = math.nan
+    joints.publish(joint_state_message(names, [0.2, 0.2, 0.2], stamps[9]))
+    reached.publish(nan_point)
+    spin(5.0, until=lambda: sum(trainer.drops.counts.values()) >= 5 and len(trainer._init_pairs) >= 4)
+    spin(0.3)
+    assert trainer.drops.counts["joint_states"] == 4 and trainer.drops.counts["reached"] == 1
+    learned = np.array([q for _, q in trainer._init_pairs])
+    np.testing.assert_allclose(learned, np.array(good))
+    np.testing.assert_allclose(np.array([x for x, _ in trainer._init_pairs]), robot.fk(np.array(good)))
+
+
+# ---------------------------------------------------------------------- nodes in processes of their own
+
+
+def _small_pentagon(num_train_passes: int = 3) -> TeleopConfig:
+    config = shrunk(load_config(TeleopConfig, PENTAGON), num_points=30, num_train_passes=num_train_passes)
+    return replace(config, loop=replace(config.loop, rate_hz=20.0))
+
+
+def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[float, float]:
+    ros = run_demo(config, tmp_path, domain_id=domain_id)
+    assert ros.unanswered.sum() == 0
+    in_process = run_case(config, config.seeds[0])
+    print(f"frozen-pass RMSE: through ROS {ros.pass_rmse[-1]:.2e} m, in process {in_process.pass_rmse[-1]:.2e} m")
+    return ros.pass_rmse[-1], in_process.pass_rmse[-1]
+
+
+def test_pentagon_learned_from_scratch_through_ros_tracks_as_well_as_the_parallel_runtime(tmp_path):
+    ros, in_process = _frozen_pass_ratio(_small_pentagon(), tmp_path, _domain(1))
+    assert ros <= 2 * in_process
+
+
+@pytest.mark.slow
+def test_full_table1_pentagon_through_ros_tracks_as_well_as_the_parallel_runtime(tmp_path):
+    config = load_config(TeleopConfig, PENTAGON)
+    config = replace(config, loop=replace(config.loop, rate_hz=20.0))
+    ros, in_process = _frozen_pass_ratio(config, tmp_path, _domain(2))
+    assert ros <= 2 * in_process
+
+
+def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp_path):
+    config = _small_pentagon()
+    domain = _domain(3)
+    config_path = write_config(config, tmp_path / "config.yaml")
+    environment = isolated_environment(domain)
+    checkpoint = tmp_path / "model.npz"
+
+    def start(kind, **parameters):
+        return NodeProcess(
+            kind, config_path, environment=environment, log_path=tmp_path / f"{kind}.log", parameters=parameters
+        )
+
+    processes = [start("sim-arm"), start("trainer", checkpoint_path=str(checkpoint))]
+    processes.append(start("predictor", max_snapshot_age=2.0))
+    try:
+        with isolated_context(domain) as context:
+            tester = DemoTester(config, processes=processes, context=context)
+            published = []
+            tester.create_subscription(UInt8MultiArray, "solar_gp/snapshot", published.append, SNAPSHOT_QOS)
+            trainer = lambda: tester.status["trainer"]  # noqa: E731
+            tester.spin_until(lambda: tester.status["predictor"].get("has_model") == "true", 120, "a model")
+            waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
+            tester.stream(waypoints, 20.0)
+            tester.spin_until(lambda: int(trainer().get("updates", 0)) >= 1, 60, "an update")
+            tester.spin_for(3.0)  # the arm stands still: no update is under way after this
+            before = snapshot_from_message(published[-1])
+
+            killed = processes.pop(1)
+            killed.kill()
+            tester.processes.remove(killed)
+            tester.spin_until(
+                lambda: tester.status["predictor"].get("stale") == "true",
+                30,
+                "the predictor to report the stale model",
+            )
+            _, _, unanswered = tester.stream(waypoints, 20.0)
+            assert unanswered == 0  # the predictor keeps serving its last snapshot
+            received = int(tester.status["predictor"]["snapshots_received"])
+
+            processes.append(start("trainer", checkpoint_path=str(checkpoint)))
+            tester.processes.append(processes[-1])
+            tester.spin_until(
+                lambda: int(tester.status["predictor"].get("snapshots_received", 0)) > received
+                and tester.status["predictor"].get("stale") == "false",
+                60,
+                "the restarted trainer's snapshot",
+            )
+            assert trainer()["has_model"] == "true" and trainer()["initial_pairs"] == "0"
+            resumed = snapshot_from_message(published[-1])
+            X = waypoints[::5]
+            for a, b in zip(before.predict(X), resumed.predict(X)):
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+            tester.destroy_node()
+    finally:
+        for process in processes:
+            process.stop()
+
+
+def test_a_node_that_fails_is_reported(tmp_path):
+    config = replace(_small_pentagon(), model=replace(_small_pentagon().model, kind="exact_gp", params={}))
+    config_path = write_config(config, tmp_path / "config.yaml")
+    process = NodeProcess(
+        "trainer", config_path, environment=isolated_environment(_domain(4)), log_path=tmp_path / "trainer.log"
+    )
+    deadline = time.monotonic() + 60
+    while process.returncode is None and time.monotonic() < deadline:
+        time.sleep(0.1)
+    with pytest.raises(NodeFailure, match="model with snapshots"):
+        process.check()
