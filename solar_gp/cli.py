@@ -212,7 +212,8 @@ def _import_ros(module: str):
         return importlib.import_module(f"solar_gp.ros.{module}")
     except ImportError as err:
         raise ValueError(
-            f"'solar-gp ros' needs ROS 2's Python packages ({err}); install them with: pip install 'solar_gp[ros]'"
+            f"'solar-gp ros' needs ROS 2's Python packages ({err}); "
+            "install them with: pip install 'solar_gp[ros]'"
         ) from None
 
 
@@ -252,7 +253,7 @@ def _ros_demo(args: argparse.Namespace) -> int:
     for training, label in ((True, "training passes (trainer busy)"), (False, "frozen pass")):
         if (result.num_train_passes > 0) if training else config.loop.frozen_pass:
             p50, p99 = result.latency_percentiles(training=training)
-            print(f"command -> joint command latency, {label}: p50 {p50 * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms")
+            print(f"command -> joint command latency, {label}: p50 {p50 * 1e3:.2f}, p99 {p99 * 1e3:.2f} ms")
     return 0
 
 
@@ -274,7 +275,7 @@ def _add_ros_parser(commands) -> None:
     demo = nodes.add_parser("demo", help="the three nodes in processes of their own and a tester")
     demo.add_argument("--config", help="a case YAML, e.g. configs/table1/pentagon.yaml")
     demo.add_argument("--domain-id", type=int, help="the demo's ROS domain id (default: from the process id)")
-    demo.add_argument("--workdir", help="where the nodes' logs and the checkpoint go (default: a new temp dir)")
+    demo.add_argument("--workdir", help="for the nodes' logs and the checkpoint (default: a new temp dir)")
     demo.add_argument("--timeout", type=float, default=180.0, help="seconds to wait for the first model")
     demo.set_defaults(run=_ros_demo)
 

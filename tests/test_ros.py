@@ -7,6 +7,8 @@ start them as processes of their own (``NodeProcess``), as a robot would run the
 
 import math
 import os
+import subprocess
+import sys
 import time
 from dataclasses import replace
 
@@ -235,9 +237,7 @@ def test_predictor_publishes_nothing_without_a_model_and_drops_bad_targets(graph
     predictor = add(PredictorNode(config, context=context))
     commands, statuses = [], []
     helper.create_subscription(JointState, "solar_gp/joint_command", commands.append, 10)
-    helper.create_subscription(
-        DiagnosticStatus, "solar_gp/predictor_status", statuses.append, 10
-    )
+    helper.create_subscription(DiagnosticStatus, "solar_gp/predictor_status", statuses.append, 10)
     targets = helper.create_publisher(PointStamped, "solar_gp/target", 10)
     snapshots = helper.create_publisher(UInt8MultiArray, "solar_gp/snapshot", SNAPSHOT_QOS)
     spin(1.0, until=lambda: helper.count_subscribers("solar_gp/target") > 0)
@@ -280,7 +280,12 @@ def test_trainer_drops_malformed_and_stale_measurements_and_learns_only_good_pai
     )
     joints = helper.create_publisher(JointState, "joint_states", 10)
     reached = helper.create_publisher(PointStamped, "solar_gp/reached", 10)
-    spin(2.0, until=lambda: helper.count_subscribers("joint_states") and helper.count_subscribers("solar_gp/reached"))
+    spin(
+        2.0,
+        until=lambda: (
+            helper.count_subscribers("joint_states") and helper.count_subscribers("solar_gp/reached")
+        ),
+    )
     robot = build_robot(config.robot)
     names = ["q1", "q2", "q3"]
     good = [np.array([0.3, 0.9, 0.9]) + 0.01 * k for k in range(4)]
@@ -322,7 +327,10 @@ def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[
     ros = run_demo(config, tmp_path, domain_id=domain_id)
     assert ros.unanswered.sum() == 0
     in_process = run_case(config, config.seeds[0])
-    print(f"frozen-pass RMSE: through ROS {ros.pass_rmse[-1]:.2e} m, in process {in_process.pass_rmse[-1]:.2e} m")
+    print(
+        f"frozen-pass RMSE: through ROS {ros.pass_rmse[-1]:.2e} m, "
+        f"in process {in_process.pass_rmse[-1]:.2e} m"
+    )
     return ros.pass_rmse[-1], in_process.pass_rmse[-1]
 
 
@@ -348,7 +356,11 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
 
     def start(kind, **parameters):
         return NodeProcess(
-            kind, config_path, environment=environment, log_path=tmp_path / f"{kind}.log", parameters=parameters
+            kind,
+            config_path,
+            environment=environment,
+            log_path=tmp_path / f"{kind}.log",
+            parameters=parameters,
         )
 
     processes = [start("sim-arm"), start("trainer", checkpoint_path=str(checkpoint))]
@@ -381,8 +393,10 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
             processes.append(start("trainer", checkpoint_path=str(checkpoint)))
             tester.processes.append(processes[-1])
             tester.spin_until(
-                lambda: int(tester.status["predictor"].get("snapshots_received", 0)) > received
-                and tester.status["predictor"].get("stale") == "false",
+                lambda: (
+                    int(tester.status["predictor"].get("snapshots_received", 0)) > received
+                    and tester.status["predictor"].get("stale") == "false"
+                ),
                 60,
                 "the restarted trainer's snapshot",
             )
@@ -401,10 +415,38 @@ def test_a_node_that_fails_is_reported(tmp_path):
     config = replace(_small_pentagon(), model=replace(_small_pentagon().model, kind="exact_gp", params={}))
     config_path = write_config(config, tmp_path / "config.yaml")
     process = NodeProcess(
-        "trainer", config_path, environment=isolated_environment(_domain(4)), log_path=tmp_path / "trainer.log"
+        "trainer",
+        config_path,
+        environment=isolated_environment(_domain(4)),
+        log_path=tmp_path / "trainer.log",
     )
     deadline = time.monotonic() + 60
     while process.returncode is None and time.monotonic() < deadline:
         time.sleep(0.1)
     with pytest.raises(NodeFailure, match="model with snapshots"):
         process.check()
+
+
+# ----------------------------------------------------------------------------------------- the CLI
+
+
+def test_node_commands_pass_ros_arguments_after_a_double_dash():
+    from solar_gp.cli import build_parser
+
+    args = build_parser().parse_args(
+        ["ros", "predictor", "--config", "c.yaml", "--", "--ros-args", "-p", "max_snapshot_age:=2.0"]
+    )
+    assert args.node == "predictor" and args.config == "c.yaml"
+    assert args.ros_args == ["--ros-args", "-p", "max_snapshot_age:=2.0"]
+
+
+def test_the_cli_works_without_ros_and_says_what_to_install():
+    code = (
+        "import sys\n"
+        "sys.modules['rclpy'] = None  # as if ROS 2 were not installed\n"
+        "from solar_gp.cli import build_parser, main\n"
+        "assert build_parser().parse_args(['run']).command == 'run'\n"
+        "main(['ros', 'trainer'])\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "pip install 'solar_gp[ros]'" in run.stderr

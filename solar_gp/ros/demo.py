@@ -64,7 +64,9 @@ class DemoResult:
 
     def latency_percentiles(self, *, training: bool) -> tuple[float, float]:
         """The p50 and p99 latency [s] over the training passes (trainer busy) or the frozen pass."""
-        passes = self.latencies[: self.num_train_passes] if training else self.latencies[self.num_train_passes :]
+        passes = (
+            self.latencies[: self.num_train_passes] if training else self.latencies[self.num_train_passes :]
+        )
         values = np.concatenate(passes)
         return float(np.percentile(values, 50)), float(np.percentile(values, 99))
 
@@ -214,6 +216,7 @@ def run_demo(
     domain_id: int,
     init_timeout: float = 180.0,
     pause_timeout: float = 300.0,
+    niceness: dict[str, int] | None = None,
 ) -> DemoResult:
     """Run the demo on ``config`` in an isolated graph; the measurements.
 
@@ -223,10 +226,14 @@ def run_demo(
     :param domain_id: the ROS domain id of the demo's graph.
     :param init_timeout: seconds to wait for the predictor's first model.
     :param pause_timeout: seconds to wait for the trainer to learn what is left when it is paused.
+    :param niceness: the nice value added to each node's process, by kind (default: the trainer's
+        :data:`TRAINER_NICENESS`, the others' 0); a negative value needs the privilege to raise a
+        process's priority.
     :raises NodeFailure: if a node process exits or a node does not do its part in time.
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
+    niceness = {"trainer": TRAINER_NICENESS} if niceness is None else niceness
     rate_hz = config.loop.rate_hz or DEFAULT_RATE_HZ
     config = replace(config, loop=replace(config.loop, rate_hz=rate_hz))
     config_path = write_config(config, workdir / "config.yaml")
@@ -241,7 +248,7 @@ def run_demo(
             environment=environment,
             log_path=workdir / f"{kind}.log",
             parameters=parameters[kind],
-            niceness=TRAINER_NICENESS if kind == "trainer" else 0,
+            niceness=niceness.get(kind, 0),
         )
         for kind in parameters
     ]

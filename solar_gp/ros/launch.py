@@ -17,7 +17,7 @@ from pathlib import Path
 
 import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
 from ..experiment.config import to_mapping
 from ..experiment.runner import TeleopConfig
@@ -27,6 +27,7 @@ from .trainer import TrainerNode
 
 __all__ = [
     "NODES",
+    "SWITCH_INTERVAL",
     "NodeFailure",
     "NodeProcess",
     "default_domain_id",
@@ -37,6 +38,10 @@ __all__ = [
 
 NODES = {"predictor": PredictorNode, "trainer": TrainerNode, "sim-arm": SimArmNode}
 """The node class of each ``solar-gp ros`` command."""
+
+
+SWITCH_INTERVAL = 0.001
+"""Python's thread switch interval in a node process [s] (the interpreter's default is 0.005)."""
 
 
 class NodeFailure(RuntimeError):
@@ -67,13 +72,18 @@ def isolated_environment(domain_id: int, base: dict | None = None) -> dict[str, 
 def spin_node(kind: str, config: TeleopConfig, ros_args: list[str]) -> int:
     """Run the node ``kind`` (a key of :data:`NODES`) until interrupted; the exit code.
 
+    The node runs on a two-thread executor (a predictor decodes snapshots beside its commands), and
+    Python switches threads every :data:`SWITCH_INTERVAL` s, so a thread in pure-Python work holds up
+    a command by no more than that.
+
     :param ros_args: ROS command-line arguments (``--ros-args -p name:=value -r from:=to ...``).
     """
     rclpy.init(args=["solar-gp", *ros_args])
+    sys.setswitchinterval(SWITCH_INTERVAL)
     node = None
     try:
         node = NODES[kind](config)
-        rclpy.spin(node)
+        rclpy.spin(node, executor=MultiThreadedExecutor(num_threads=2))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -144,7 +154,9 @@ class NodeProcess:
         """:class:`NodeFailure` (with the end of the node's log) if the process has exited."""
         code = self.returncode
         if code is not None:
-            raise NodeFailure(f"the {self.kind} node exited with code {code}; its log ends:\n{self.log_tail()}")
+            raise NodeFailure(
+                f"the {self.kind} node exited with code {code}; its log ends:\n{self.log_tail()}"
+            )
 
     def log_tail(self, num_lines: int = 15) -> str:
         """The last lines of the node's output."""
@@ -157,7 +169,7 @@ class NodeProcess:
         self._process.wait()
 
     def stop(self, timeout: float = 10.0) -> int:
-        """Interrupt the process (SIGINT), kill it if it has not exited within ``timeout`` s; the exit code."""
+        """Interrupt the process (SIGINT), kill it if still running after ``timeout`` s; the exit code."""
         if self._process.poll() is None:
             self._process.send_signal(signal.SIGINT)
             try:

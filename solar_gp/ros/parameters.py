@@ -71,7 +71,11 @@ def trainer_defaults(config: TeleopConfig) -> dict:
     return {
         **robot_defaults(config),
         **_topics(
-            "joint_states_topic", "reached_topic", "joint_command_topic", "snapshot_topic", "trainer_status_topic"
+            "joint_states_topic",
+            "reached_topic",
+            "joint_command_topic",
+            "snapshot_topic",
+            "trainer_status_topic",
         ),
         "learning": True,
         "min_batch": config.loop.train_every,

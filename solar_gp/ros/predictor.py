@@ -14,6 +14,7 @@ from collections import deque
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -43,7 +44,9 @@ SNAPSHOT_QOS = QoSProfile(
 class PredictorNode(Node):
     """Answer each ``PointStamped`` target with a ``JointState`` command from the newest snapshot.
 
-    The command carries the target's stamp (so a sender can match it to its target), the configured
+    Snapshots are decoded in a callback group of their own: under a multi-threaded executor (as
+    ``solar-gp ros predictor`` runs it) a snapshot that takes long to decode does not hold up the
+    commands. The command carries the target's stamp (so a sender can match it to its target), the configured
     joint names and the decoded angles clipped to the joint limits, optionally low-pass filtered from
     the previous command. Targets that are not finite, unstamped or older than ``max_command_age`` are
     dropped with a logged reason.
@@ -58,7 +61,9 @@ class PredictorNode(Node):
         self.settings = declare(self, predictor_defaults(config))
         self._encoder = AngleEncoder(len(self.settings.joint_names))
         if not 0.0 < self.settings.lowpass_coefficient <= 1.0:
-            raise ValueError(f"lowpass_coefficient must lie in (0, 1], got {self.settings.lowpass_coefficient}")
+            raise ValueError(
+                f"lowpass_coefficient must lie in (0, 1], got {self.settings.lowpass_coefficient}"
+            )
         self.snapshot = None
         """The snapshot in use (None until the first arrives)."""
         self._snapshot_source_ns = 0
@@ -70,7 +75,13 @@ class PredictorNode(Node):
         s = self.settings
         self._command_publisher = self.create_publisher(JointState, s.joint_command_topic, 10)
         self._status_publisher = self.create_publisher(DiagnosticStatus, s.predictor_status_topic, 10)
-        self.create_subscription(UInt8MultiArray, s.snapshot_topic, self._on_snapshot, SNAPSHOT_QOS)
+        self.create_subscription(
+            UInt8MultiArray,
+            s.snapshot_topic,
+            self._on_snapshot,
+            SNAPSHOT_QOS,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
         self.create_subscription(PointStamped, s.target_topic, self._on_target, 10)
         self.create_timer(1.0 / s.status_rate_hz, self.publish_status)
         self.get_logger().info(

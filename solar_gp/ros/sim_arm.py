@@ -33,7 +33,9 @@ class SimArmNode(Node):
         self.robot = build_robot(config.robot)
         s = self.settings = declare(self, sim_arm_defaults(config))
         if len(s.joint_names) != self.robot.num_joints:
-            raise ValueError(f"joint_names must name the arm's {self.robot.num_joints} joints, got {s.joint_names}")
+            raise ValueError(
+                f"joint_names must name the arm's {self.robot.num_joints} joints, got {s.joint_names}"
+            )
         q0 = np.asarray(s.initial_positions, dtype=float)
         if q0.shape != (self.robot.num_joints,):
             raise ValueError(f"initial_positions must hold {self.robot.num_joints} angles, got {q0.tolist()}")

@@ -54,4 +54,7 @@ class DropLog:
 
     def values(self) -> dict:
         """The counts as status values, ``dropped_<kind>``, and the last reason."""
-        return {**{f"dropped_{kind}": n for kind, n in sorted(self.counts.items())}, "last_drop": self.last_reason}
+        return {
+            **{f"dropped_{kind}": n for kind, n in sorted(self.counts.items())},
+            "last_drop": self.last_reason,
+        }

@@ -16,8 +16,8 @@ are learned, the final snapshot published, and new pairs ignored until it is set
 from __future__ import annotations
 
 import multiprocessing
-from concurrent.futures import Future, ThreadPoolExecutor
 import multiprocessing.forkserver
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -71,14 +71,19 @@ class TrainerNode(Node):
         start_method: str = "forkserver",
         **kwargs,
     ) -> None:
-        super().__init__(node_name, **kwargs)
-        self.robot = build_robot(config.robot)
-        s = self.settings = declare(self, trainer_defaults(config))
-        if len(s.joint_names) != self.robot.num_joints:
-            raise ValueError(f"joint_names must name the arm's {self.robot.num_joints} joints, got {s.joint_names}")
         model_class = MODELS.get(config.model.kind)
         if model_class is None or not hasattr(model_class, "snapshot"):
             raise ValueError(f"model.kind must be a model with snapshots (solar), got {config.model.kind!r}")
+        super().__init__(node_name, **kwargs)
+        self._trainer: Trainer | None = None
+        self._starting: Future | None = None
+        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix=node_name)
+        self.robot = build_robot(config.robot)
+        s = self.settings = declare(self, trainer_defaults(config))
+        if len(s.joint_names) != self.robot.num_joints:
+            raise ValueError(
+                f"joint_names must name the arm's {self.robot.num_joints} joints, got {s.joint_names}"
+            )
         if s.checkpoint_path and not hasattr(model_class, "load"):
             raise ValueError(f"checkpoint_path is set but {model_class.__name__} cannot be saved")
         self._config = config
@@ -93,9 +98,6 @@ class TrainerNode(Node):
         self.model = None
         """The model, once initialised or loaded (while learning, the trainer process holds its copy)."""
         self.learning = s.learning
-        self._trainer: Trainer | None = None
-        self._starting: Future | None = None
-        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix=node_name)
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
         self._init_pairs: list[tuple[np.ndarray, np.ndarray]] = []
         self._last_q: np.ndarray | None = None
@@ -136,11 +138,8 @@ class TrainerNode(Node):
             )
 
     def _on_joint_state(self, message: JointState) -> None:
-        try:
-            check_age(message.header.stamp, self.get_clock().now().nanoseconds, self.settings.max_message_age)
-            q = joints_from_message(message, self.settings.joint_names)
-        except MessageError as err:
-            self.drops.drop("joint_states", str(err))
+        q = self._measurement(message, "joint_states", joints_from_message, self.settings.joint_names)
+        if q is None:
             return
         if self._babble_centre is None:
             self._babble_centre = q
@@ -149,15 +148,21 @@ class TrainerNode(Node):
             self._learn(*pair)
 
     def _on_reached(self, message: PointStamped) -> None:
-        try:
-            check_age(message.header.stamp, self.get_clock().now().nanoseconds, self.settings.max_message_age)
-            x = point_from_message(message, self.robot.workspace_dim)
-        except MessageError as err:
-            self.drops.drop("reached", str(err))
+        x = self._measurement(message, "reached", point_from_message, self.robot.workspace_dim)
+        if x is None:
             return
         pair = self._pairer.add_position(stamp_nanoseconds(message.header.stamp), x)
         if pair is not None:
             self._learn(*pair)
+
+    def _measurement(self, message, kind: str, read, *args) -> np.ndarray | None:
+        """``read(message, *args)`` if the message is fresh and well formed; None (dropped) otherwise."""
+        try:
+            check_age(message.header.stamp, self.get_clock().now().nanoseconds, self.settings.max_message_age)
+            return read(message, *args)
+        except MessageError as err:
+            self.drops.drop(kind, str(err))
+            return None
 
     def _learn(self, x: np.ndarray, q: np.ndarray) -> None:
         """Learn one measured pair: position x [d], joint angles q [n]."""
@@ -264,7 +269,9 @@ class TrainerNode(Node):
         s = self.settings
         q = self.robot.jitter(self._babble_centre, 1, s.init_jitter_degrees, self._rng)[0]
         q = np.clip(q, s.joint_limits[:, 0], s.joint_limits[:, 1])
-        self._command_publisher.publish(joint_state_message(s.joint_names, q, self.get_clock().now().nanoseconds))
+        self._command_publisher.publish(
+            joint_state_message(s.joint_names, q, self.get_clock().now().nanoseconds)
+        )
 
     def _stop_babbling(self) -> None:
         if self._babble_timer is not None:
