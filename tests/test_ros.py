@@ -276,6 +276,7 @@ def test_trainer_drops_malformed_and_stale_measurements_and_learns_only_good_pai
             config,
             context=context,
             parameter_overrides=[Parameter("babble", value=False), Parameter("num_init", value=100)],
+            start_method="spawn",  # no trainer process starts here: no fork server either
         )
     )
     joints = helper.create_publisher(JointState, "joint_states", 10)

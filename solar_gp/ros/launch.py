@@ -8,6 +8,7 @@ own, so that demos and tests neither see nor disturb another ROS graph.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -103,6 +104,9 @@ def write_config(config: TeleopConfig, path: str | os.PathLike) -> Path:
 class NodeProcess:
     """One node in a child process (``python -m solar_gp.cli ros KIND``), its output in a log file.
 
+    The node runs in a session (process group) of its own, so that stopping or killing it also ends
+    the processes it started (a trainer's process and fork server).
+
     :param kind: a key of :data:`NODES`.
     :param config_path: the YAML config the node starts on.
     :param environment: the child's environment (e.g. :func:`isolated_environment`).
@@ -137,6 +141,7 @@ class NodeProcess:
                 env=environment,
                 stdout=log,
                 stderr=subprocess.STDOUT,
+                start_new_session=True,
                 preexec_fn=(lambda: os.nice(niceness)) if niceness else None,
             )
 
@@ -164,12 +169,13 @@ class NodeProcess:
         return "\n".join(lines[-num_lines:])
 
     def kill(self) -> None:
-        """Kill the process at once (SIGKILL), as a crash would."""
-        self._process.kill()
+        """Kill the node at once (SIGKILL), as a crash would, with every process it started."""
+        self._kill_group()
         self._process.wait()
 
     def stop(self, timeout: float = 10.0) -> int:
-        """Interrupt the process (SIGINT), kill it if still running after ``timeout`` s; the exit code."""
+        """Interrupt the node (SIGINT), kill it if still running after ``timeout`` s, then kill what it
+        left running (its process group); the node's exit code."""
         if self._process.poll() is None:
             self._process.send_signal(signal.SIGINT)
             try:
@@ -177,7 +183,13 @@ class NodeProcess:
             except subprocess.TimeoutExpired:
                 self._process.kill()
                 self._process.wait()
+        self._kill_group()
         return self._process.returncode
+
+    def _kill_group(self) -> None:
+        """SIGKILL the node's process group: the node and whatever it started that is still alive."""
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self._process.pid, signal.SIGKILL)
 
 
 def _parameter_text(value) -> str:
