@@ -6,14 +6,25 @@ import argparse
 import inspect
 import logging
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .experiment import benchmarks
 from .experiment.config import load_config, parse_grid
+from .experiment.outputs import (
+    SeedRun,
+    checkpoints,
+    prepare_directory,
+    read_checkpoint,
+    remove_checkpoint,
+    write_config,
+    write_run_outputs,
+)
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
-from .experiment.runner import TeleopConfig, run_case
+from .experiment.records import RunRecord
+from .experiment.runner import MODELS, TeleopConfig, train_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .local.mixture import WEIGHTING_RULES
@@ -22,24 +33,76 @@ DEFAULT_COMMAND = "run"
 
 
 def _run(args: argparse.Namespace) -> int:
-    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened."""
+    """Run one teleoperation case (the built-in default, or a YAML config) and print what happened;
+    with ``--out DIR``, write the run's outputs there too (and checkpoints with ``--checkpoint-every``)."""
+    if args.resume is not None:
+        return _resume(args)
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     seeds = args.seeds or config.seeds[:1]
+    every = args.checkpoint_every
+    if every is not None:
+        _check_checkpointing(args, config, seeds)
+    out = prepare_directory(args.out, force=args.force) if args.out is not None else None
+    if every is not None:
+        write_config(out, replace(config, seeds=tuple(seeds)))
+    runs = []
     print(
         f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
         f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}"
     )
     for seed in seeds:
-        result = run_case(config, seed)
-        summary = result.summary()
-        passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
-        print(
-            f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
-            f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
-            f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
-        )
+        result, model = train_case(config, seed, checkpoint=checkpoints(out, seed, every) if every else None)
+        runs.append(SeedRun(seed, result, model))
+        _print_seed_run(seed, result)
     if config.paper.rmse is not None:
         print(f"paper: RMSE {config.paper.rmse * 1000:.1f} mm with {config.paper.num_models} models")
+    if out is not None:
+        _write_run_outputs(out, config, runs)
+        remove_checkpoint(out)
+    return 0
+
+
+def _print_seed_run(seed: int, result) -> None:
+    summary = result.summary()
+    passes = " ".join(f"{rmse * 1000:7.2f}" for rmse in result.pass_rmse)
+    print(
+        f"seed {seed}: RMSE per pass [mm] {passes} (last is frozen); {summary['num_models']} model(s), "
+        f"{summary['num_updates']} updates, median update {summary['median_update_seconds']:.2f} s, "
+        f"median predict {summary['median_predict_seconds'] * 1e6:.0f} us"
+    )
+
+
+def _write_run_outputs(out: Path, config: TeleopConfig, runs: list[SeedRun]) -> None:
+    """``run --out``: the config, metrics, traces, trained models and plots of the run in ``out``."""
+    written = write_run_outputs(out, config, runs)
+    print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
+
+
+def _check_checkpointing(args: argparse.Namespace, config: TeleopConfig, seeds) -> None:
+    """``--checkpoint-every`` needs ``--out``, one seed, the sequential loop and a model that can be saved."""
+    if args.out is None:
+        raise ValueError("--checkpoint-every needs --out DIR, where the checkpoints are written")
+    if len(seeds) != 1:
+        raise ValueError(
+            f"--checkpoint-every runs one seed, got {len(seeds)}: run each seed in its own --out"
+        )
+    if config.loop.rate_hz is not None:
+        raise ValueError("--checkpoint-every needs the sequential loop (loop.rate_hz: null)")
+    if not hasattr(MODELS.get(config.model.kind), "save"):
+        raise ValueError(f"--checkpoint-every: a {config.model.kind!r} model has no file format")
+
+
+def _resume(args: argparse.Namespace) -> int:
+    """``run --resume DIR``: go on from the last checkpoint in DIR, then write the run's outputs there."""
+    if args.config or args.seeds or args.out or args.checkpoint_every:
+        raise ValueError("--resume DIR takes the config, seed and checkpoint interval of the run in DIR")
+    config, seed, every, state, model = read_checkpoint(args.resume)
+    print(f"resuming case '{config.name}', seed {seed}, from step {state.step} ({args.resume})")
+    checkpoint = checkpoints(args.resume, seed, every)
+    result, model = train_case(config, seed, checkpoint=checkpoint, resume=(state, model))
+    _print_seed_run(seed, result)
+    _write_run_outputs(args.resume, config, [SeedRun(seed, result, model)])
+    remove_checkpoint(args.resume)
     return 0
 
 
@@ -104,37 +167,34 @@ def _sweep(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store."""
     records = load_records(args.store)
-    seed = min(record["seed"] for record in records) if args.seed is None else args.seed
+    seed = min(record.seed for record in records) if args.seed is None else args.seed
 
-    def wanted(record: dict) -> bool:
-        own_model = all(
-            record["model_config"][key] == record["config"]["model"][key] for key in ("kind", "params")
-        )
+    def wanted(record: RunRecord) -> bool:
         return (
-            (own_model if args.model is None else record["model"] == args.model)
-            and record["seed"] == seed
-            and (args.cases is None or record["case"] in args.cases)
+            (record.is_own_model if args.model is None else record.model == args.model)
+            and record.seed == seed
+            and (args.cases is None or record.case in args.cases)
         )
 
     chosen = [record for record in records if wanted(record)]
     if not chosen:
-        available = sorted({(record["model"], record["seed"]) for record in records})
+        available = sorted({(record.model, record.seed) for record in records})
         model = "each case's own model" if args.model is None else f"model {args.model!r}"
         cases = f", cases {args.cases}" if args.cases else ""
         raise ValueError(
             f"no record of {model}, seed {seed}{cases} in {str(args.store)!r}; "
             f"it holds (model, seed) {available}"
         )
-    labels = {record["model"] for record in chosen}
+    labels = {record.model for record in chosen}
     label = labels.pop() if len(labels) == 1 else "own"
     out = args.out or Path(args.store) / f"{args.figure}_{label}_seed{seed}.png"
     if args.figure == "paths":
         figure = plot_teleop_paths(chosen, out)
     else:
-        rates = {record["config"]["loop"].get("rate_hz") for record in chosen}
+        rates = {record.config.loop.rate_hz for record in chosen}
         rate_hz = args.rate_hz or (rates.pop() if len(rates) == 1 else None)
         figure = plot_error_timeline(chosen, rate_hz, out)
-    print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record['case'] for record in chosen)})")
+    print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record.case for record in chosen)})")
     return 0
 
 
@@ -297,6 +357,21 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="one teleoperation case (default: the built-in planar pentagon)")
     run.add_argument("--config", help="a case YAML, e.g. configs/table1/star.yaml")
     run.add_argument("--seeds", nargs="+", type=int, help="seeds (default: the config's first)")
+    run.add_argument(
+        "--out",
+        type=Path,
+        help="a directory for the resolved config, metrics, per-step traces, trained models and plots",
+    )
+    run.add_argument("--force", action="store_true", help="with --out: replace the outputs of an earlier run")
+    run.add_argument(
+        "--checkpoint-every",
+        type=int,
+        metavar="N",
+        help="with --out: checkpoint the model and the loop every N training steps (one seed, sequential)",
+    )
+    run.add_argument(
+        "--resume", type=Path, metavar="DIR", help="go on from the last checkpoint of the run in DIR"
+    )
     run.set_defaults(run=_run)
     demo = commands.add_parser("demo", help="growing-sine demo: what SolarGP learns from a stream")
     defaults = GrowingSineConfig()
