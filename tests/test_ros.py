@@ -325,7 +325,7 @@ def _small_pentagon(num_train_passes: int = 3) -> TeleopConfig:
 
 
 def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[float, float]:
-    ros = run_demo(config, tmp_path, domain_id=domain_id)
+    ros = run_demo(config, tmp_path, domain_id=domain_id, niceness={})  # the trainer unniced, as in process
     assert ros.unanswered.sum() == 0
     in_process = run_case(config, config.seeds[0])
     print(
