@@ -81,6 +81,7 @@ def floor_latencies(config: TeleopConfig, domain_id: int, rate_hz: float, num_pa
 
 
 def row(label: str, seconds: np.ndarray) -> str:
+    """One line of the table: p50, p99 and maximum of ``seconds`` in milliseconds, and their count."""
     p50, p99, top = np.percentile(seconds, [50, 99, 100]) * 1e3
     return f"{label:34s} {p50:8.2f} {p99:8.2f} {top:8.2f} {seconds.size:8d}"
 

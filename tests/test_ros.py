@@ -316,6 +316,24 @@ def test_trainer_drops_malformed_and_stale_measurements_and_learns_only_good_pai
     np.testing.assert_allclose(np.array([x for x, _ in trainer._init_pairs]), robot.fk(np.array(good)))
 
 
+def test_only_learning_changes_while_the_trainer_runs(graph):
+    context, _, add, _ = graph
+    config = load_config(TeleopConfig, PENTAGON)
+    trainer = add(
+        TrainerNode(
+            config,
+            context=context,
+            parameter_overrides=[Parameter("babble", value=False)],
+            start_method="spawn",
+        )
+    )
+    refused = trainer.set_parameters([Parameter("min_batch", value=5)])[0]
+    assert not refused.successful and "read at start" in refused.reason
+    assert trainer.get_parameter("min_batch").value == config.loop.train_every
+    assert trainer.set_parameters([Parameter("learning", value=False)])[0].successful
+    assert trainer.learning is False
+
+
 # ---------------------------------------------------------------------- nodes in processes of their own
 
 
