@@ -25,6 +25,7 @@ nav:
   - Runtime: runtime.md
   - File format: file-format.md
   - Results and runs: results.md
+  - ROS 2: ros.md
   - API:
       - "solar_gp.gp": api/gp.md
       - "solar_gp.local": api/local.md
