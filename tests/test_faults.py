@@ -7,8 +7,10 @@ generous (the interpreter's imports take seconds on a busy machine), a hang woul
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -53,3 +55,45 @@ def test_a_killed_trainer_is_noticed_and_loses_no_pair(outcomes, scenario, endin
     assert record["served"] == 10, "the last good snapshot keeps serving"
     if ending == "restart":
         assert record["final_rows"], "after the restart every pair is learned exactly once"
+
+
+ORPHAN_SCRIPT = Path(__file__).resolve().parent / "orphan_scenario.py"
+
+
+def test_a_trainer_exits_when_its_control_process_is_killed():
+    """Under every start method (under forkserver the trainer's OS parent is the fork server), a
+    trainer whose control process dies by SIGKILL exits by itself within seconds."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SCRIPT.parent.parent), *sys.path]))
+    methods = ("fork", "forkserver", "spawn")
+    parents = {
+        method: subprocess.Popen(
+            [sys.executable, str(ORPHAN_SCRIPT), method], stdout=subprocess.PIPE, text=True, env=env
+        )
+        for method in methods
+    }
+    children = {}
+    try:
+        for method, parent in parents.items():
+            children[method] = int(parent.stdout.readline())
+            parent.kill()
+            parent.wait(timeout=30)
+        deadline = time.monotonic() + 60
+        alive = set(methods)
+        while alive and time.monotonic() < deadline:
+            alive = {method for method in alive if _is_running(children[method])}
+            time.sleep(0.5)
+        assert not alive, f"trainer processes outlived their control process: {sorted(alive)}"
+    finally:
+        for method, parent in parents.items():
+            parent.kill()
+            if method in children and _is_running(children[method]):
+                os.kill(children[method], signal.SIGKILL)
+
+
+def _is_running(pid: int) -> bool:
+    """Whether the process ``pid`` exists and is not a zombie."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"

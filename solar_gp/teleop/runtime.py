@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
-import os
 import pickle
 import queue
 import time
@@ -301,6 +300,7 @@ def _train(source, pending, inbox, outbox, min_batch: int, budget, slowdown: flo
     Messages out: ``("update", (report, snapshot, checkpoint))`` after each update (``None, None`` for
     a failed one), ``("finished", None)`` after the stop, ``("error", traceback)`` on a crash.
     """
+    parent = multiprocessing.parent_process()  # the control process, whatever the start method
     try:
         model = pickle.loads(source) if isinstance(source, bytes) else source
         learner = Learner(model, budget=budget, slowdown=slowdown)
@@ -308,7 +308,7 @@ def _train(source, pending, inbox, outbox, min_batch: int, budget, slowdown: flo
             learner.add(*pending)
         stopping = waiting = False
         while not stopping:
-            messages = [_next_message(inbox)] if waiting or learner.num_pending < min_batch else []
+            messages = [_next_message(inbox, parent)] if waiting or learner.num_pending < min_batch else []
             while True:
                 try:
                     messages.append(inbox.get_nowait())
@@ -330,14 +330,18 @@ def _train(source, pending, inbox, outbox, min_batch: int, budget, slowdown: flo
         outbox.close()
 
 
-def _next_message(inbox):
-    """The next message from the control side; exit if the control process has gone."""
-    parent = os.getppid()
+def _next_message(inbox, parent):
+    """The next message from the control side; exit if the control process has gone.
+
+    ``parent`` is :func:`multiprocessing.parent_process` of the trainer: the process that started it
+    under every start method (under ``forkserver`` the operating system's parent is the fork server,
+    and under ``spawn`` the control process may die while the child is still importing).
+    """
     while True:
         try:
             return inbox.get(timeout=1.0)
         except queue.Empty:
-            if os.getppid() != parent:
+            if not parent.is_alive():
                 raise SystemExit(0) from None
 
 
