@@ -11,11 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from .experiment import benchmarks
-from .experiment.config import load_config, parse_grid
+from .experiment.config import load_config, parse_assignments, parse_grid
 from .experiment.plots import plot_error_timeline, plot_teleop_paths
 from .experiment.runner import TeleopConfig, run_case
+from .experiment.scenarios import SCENARIO_DIR, ScenarioResults, run_scenarios
 from .experiment.sine import GrowingSineConfig, run_growing_sine
-from .experiment.sweep import execute_all, grid_runs, load_records, summarize
+from .experiment.sweep import execute_all, grid_runs, load_records, setting_label, summarize
 from .local.mixture import WEIGHTING_RULES
 
 DEFAULT_COMMAND = "run"
@@ -204,6 +205,131 @@ def _bench_update(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ bench scenarios
+
+
+def _bench_scenarios(args: argparse.Namespace) -> int:
+    """Run the scenario suite (or some of it) and print each scenario's table and the targets."""
+    settings = parse_assignments(args.set)
+    label = args.label or setting_label("solar", settings)
+    out = args.out or Path("results") / ("scenarios-quick" if args.quick else "scenarios")
+    results = run_scenarios(
+        args.names or None,
+        settings=settings,
+        label=label,
+        seeds=args.seeds,
+        quick=args.quick,
+        out=out,
+        n_jobs=args.jobs,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=True,
+        directory=args.dir,
+    )
+    print(f"SOLAR-GP as {label!r}; results in {out}")
+    for scenario in results.scenarios:
+        _print_scenario_table(results, scenario, label)
+    _print_targets(results, label)
+    return 0
+
+
+def _print_scenario_table(results: ScenarioResults, scenario: str, label: str) -> None:
+    """One scenario's methods: accuracy mean (std) over seeds, worst/median, update times, size."""
+    rows = results.summary(scenario, label)
+    first = results.of(scenario, label)[rows[0].method][0]
+    teleop = first.kind == "teleop"
+    factor = 1e3 if teleop else 1.0
+    accuracy = "frozen-pass RMSE [mm]" if teleop else "test RMSE against the noise-free map"
+    print(f"\n{scenario} ({first.kind}, {first.regime}, {rows[0].seeds} seed(s)): {accuracy}")
+    extra = f" {'first pass':>10s} {'last train':>10s}" if teleop else f" {'rel. RMSE':>9s}"
+    print(
+        f"{'method':16s} {'RMSE mean (std)':>22s} {'worst/med':>9s}{extra} {'update med':>10s} "
+        f"{'update p95':>10s} {'models':>6s} {'inducing':>8s}"
+    )
+    for row in rows:
+        spread = f"{row.rmse * factor:.4g} ({row.rmse_std * factor:.2g})"
+        if teleop:
+            passes = f" {row.first_pass_rmse * 1e3:10.3g} {row.last_train_pass_rmse * 1e3:10.3g}"
+        else:
+            passes = f" {row.relative_rmse:9.3g}"
+        print(
+            f"{row.method:16s} {spread:>22s} {row.worst_to_median:9.2f}{passes} "
+            f"{_seconds(row.median_update_seconds):>10s} {_seconds(row.p95_update_seconds):>10s} "
+            f"{row.num_models:6.1f} {row.num_inducing:8.0f}"
+        )
+
+
+def _seconds(value: float) -> str:
+    return "-" if np.isnan(value) else f"{value:.3f} s"
+
+
+def _print_targets(results: ScenarioResults, label: str) -> None:
+    """The issue's targets per scenario: each floor's worst ratio and whether it is met."""
+    targets = results.targets(label)
+    print(
+        "\ntargets (worst over seeds; ok/MISS for floors): SOLAR-GP / base and / SSGP (M) <= 1.05, "
+        "worst seed / median <= 3,\nfrozen / last training pass <= 1, mean last / first training pass <= 1, "
+        "|relative RMSE / unit scale - 1| <= 0.1;\naim against SSGP (total M): RMSE ratio <= 1.5 at >= 5x "
+        "lower median update time (growing and tour regimes)"
+    )
+    columns = ("vs base", "vs SSGP (M)", "no collapse", "frozen <= last", "passes improve", "output scale")
+    print(
+        f"{'scenario':20s} " + " ".join(f"{name:>14s}" for name in columns) + f" {'RMSE/total':>10s} "
+        f"{'speed-up':>8s} {'aim':>4s}"
+    )
+    met = missed = 0
+    for target in targets:
+        checks = target.checks()
+        values = (
+            target.vs_base,
+            target.vs_ssgp,
+            target.collapse,
+            target.frozen_vs_last,
+            target.passes_trend,
+            target.scale_deviation,
+        )
+        cells = []
+        for name, value in zip(columns, values):
+            check = checks[name]
+            met += check is True
+            missed += check is False
+            cells.append("-" if check is None else f"{value:.3g} {'ok' if check else 'MISS'}")
+        aim = {None: "-", True: "yes", False: "no"}[checks["aim vs total M"]]
+        print(
+            f"{target.scenario:20s} "
+            + " ".join(f"{cell:>14s}" for cell in cells)
+            + f" {target.accuracy_vs_total:10.3g} {target.speed_vs_total:8.2f} {aim:>4s}"
+        )
+    print(f"floors met: {met} of {met + missed}")
+
+
+def _add_scenarios_parser(benches) -> None:
+    """``solar-gp bench scenarios``: its own parser block."""
+    scenarios = benches.add_parser(
+        "scenarios", help="the scenario suite: SOLAR-GP at its defaults (or --set) against baselines"
+    )
+    scenarios.add_argument("names", nargs="*", metavar="NAME", help="scenarios to run (default: all)")
+    scenarios.add_argument("--seeds", nargs="+", type=int, help="seeds (default: each scenario's)")
+    where = scenarios.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=1, help="local processes (joblib)")
+    where.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786) to run on")
+    scenarios.add_argument(
+        "--out", type=Path, help="the result store (default: results/scenarios, or results/scenarios-quick)"
+    )
+    scenarios.add_argument(
+        "--set",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="SolarGP keyword arguments of the SOLAR-GP column, e.g. --set new_model_seeding=hyperparameters",
+    )
+    scenarios.add_argument("--label", help="the setting's name in the store (default: solar[KEY=VALUE,...])")
+    scenarios.add_argument("--quick", action="store_true", help="small forms of the scenarios (smoke runs)")
+    scenarios.add_argument("--force", action="store_true", help="rerun runs already stored")
+    scenarios.add_argument("--dir", type=Path, default=SCENARIO_DIR, help="where the scenario files are")
+    scenarios.set_defaults(run=_bench_scenarios)
+
+
 def _defaults_of(function) -> dict:
     """The default of every keyword argument of ``function``, for the options that mirror them."""
     return {
@@ -257,7 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--rate-hz", type=float, help="timeline: steps per second (default: the configs')")
     plot.add_argument("--out", type=Path, help="the PNG (default: <store>/<figure>_<label>_seed<k>.png)")
     plot.set_defaults(run=_plot)
-    bench = commands.add_parser("bench", help="speed benchmarks: prediction latency, update cost")
+    bench = commands.add_parser(
+        "bench", help="benchmarks: prediction latency, update cost, the scenario suite"
+    )
     benches = bench.add_subparsers(dest="benchmark", required=True)
     predict = benches.add_parser("predict", help="the snapshot's predict against GPy's, one process")
     defaults = _defaults_of(benchmarks.predict_latency)
@@ -292,6 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="cap on the refit's iterations",
     )
     update.set_defaults(run=_bench_update)
+    _add_scenarios_parser(benches)
     return parser
 
 

@@ -13,6 +13,7 @@ from solar_gp.robots.trajectories import (
     setpoints,
     spiral,
     star,
+    tour,
     triangle,
 )
 
@@ -213,6 +214,7 @@ def test_registry_covers_every_shape_and_dispatches_by_name():
         "spiral",
         "helix",
         "setpoints",
+        "tour",
     }
     np.testing.assert_array_equal(
         make_trajectory("spiral", radius=0.3, centre=(0.0, 0.0), num_points=20, turns=1.5),
@@ -255,3 +257,50 @@ def test_make_trajectory_lists_valid_names():
 def test_rejects_bad_arguments(build, message):
     with pytest.raises(ValueError, match=message):
         build()
+
+
+def test_tour_visits_each_region_in_turn_joined_by_evenly_spaced_transits():
+    offsets = [[0.0, 0.0], [0.5, 0.0], [0.5, 0.4]]
+    waypoints = tour((0.1, 0.2), 12, offsets=offsets, radius=0.05)
+    loops = [circle(0.05, np.add((0.1, 0.2), offset), 12) for offset in offsets]
+    np.testing.assert_array_equal(waypoints[:12], loops[0])
+    starts = [int(np.flatnonzero(np.all(waypoints == loop[0], axis=1))[0]) for loop in loops]
+    assert starts[0] == 0 and starts[1] > 12 and starts[2] > starts[1] + 12
+    for start, loop in zip(starts, loops):
+        np.testing.assert_array_equal(waypoints[start : start + 12], loop)
+    steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    loop_step = np.linalg.norm(np.diff(loops[0], axis=0), axis=1).mean()
+    assert steps.max() <= loop_step * (1 + 1e-9), "transits are no coarser than the loops"
+    # closed: the last transit ends one step before the first waypoint, on the straight line
+    closing = np.linalg.norm(waypoints[-1] - waypoints[0])
+    assert 0 < closing <= loop_step * (1 + 1e-9)
+    assert make_trajectory("tour", centre=(0.1, 0.2), num_points=12, offsets=offsets, radius=0.05).shape == (
+        waypoints.shape
+    )
+
+
+def test_open_tour_ends_in_its_last_region_and_3d_tours_follow_the_shape_plane():
+    offsets = [[0.0, 0.0, 0.0], [0.0, 0.3, 0.2]]
+    waypoints = tour((0.5, 0.0, 0.2), 10, offsets=offsets, closed=False, radius=0.04, normal=(1.0, 0.0, 0.0))
+    last = circle(0.04, (0.5, 0.3, 0.4), 10, normal=(1.0, 0.0, 0.0))
+    np.testing.assert_array_equal(waypoints[-10:], last)
+    np.testing.assert_allclose(waypoints[:, 0], 0.5)  # loops and transits lie in the plane x = 0.5
+    single = tour((0.0, 0.0), 8, offsets=[[0.0, 0.0]], radius=0.1)
+    np.testing.assert_array_equal(single, circle(0.1, (0.0, 0.0), 8))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"offsets": [[0.0, 0.0, 0.0]]}, r"offsets must have shape \(K, 2\)"),
+        ({"offsets": np.zeros((0, 2))}, "offsets must have shape"),
+        ({"offsets": [[0.0, np.nan]]}, "offsets contains NaN"),
+        ({"offsets": [[0.0, 0.0]], "shape": "tour"}, "shape must be one of circle"),
+        ({"offsets": [[0.0, 0.0]], "shape": "setpoints"}, "shape must be one of"),
+        ({"offsets": [[0.0, 0.0]], "shape": "hexagon"}, "shape must be one of"),
+        ({"offsets": [[0.0, 0.0]], "radius": -1.0}, "radius must be positive"),
+    ],
+)
+def test_tour_rejects_bad_regions(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        tour((0.0, 0.0), 10, **{"radius": 0.1, **kwargs})

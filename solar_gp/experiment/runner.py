@@ -159,9 +159,15 @@ def build_model(config: ModelConfig, seed: int):
         raise ValueError(f"model {config.kind!r}: {err}") from None
 
 
-def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> TeleopResult:
+def run_case(
+    config: TeleopConfig, seed: int, model: ModelConfig | None = None, *, regressor=None
+) -> TeleopResult:
     """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline); in the
-    sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set."""
+    sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set.
+
+    :param regressor: an uninitialised model to run instead of building one from a config (the caller
+        keeps it, trained, for what the result does not hold); ``model`` is then ignored.
+    """
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     if q0.shape != (robot.num_joints,):
@@ -169,7 +175,7 @@ def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) 
     waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
     np.random.seed(seed)
     loop = config.loop
-    model = build_model(model or config.model, seed)
+    model = build_model(model or config.model, seed) if regressor is None else regressor
     options = {
         "q0": q0,
         "rng": seed,

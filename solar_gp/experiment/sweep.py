@@ -10,6 +10,7 @@ record as it arrives, so workers need no access to the store.
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import itertools
 import json
@@ -29,23 +30,29 @@ from .runner import ModelConfig, TeleopConfig, run_case
 logger = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True)
-class Run:
-    """One (case, model, seed) triple of a reproduction."""
+class StoredRun(abc.ABC):
+    """A run kind of the result store: where its record lives, the configs that made it, how to run it.
 
-    case: TeleopConfig
-    model: ModelConfig
-    seed: int
+    A record is a JSON mapping holding at least ``case``, ``model`` and ``seed`` (its :meth:`key`) and
+    the ``config`` and ``model_config`` of :meth:`configs`.
+    """
+
+    @abc.abstractmethod
+    def key(self) -> tuple[str, str, int]:
+        """``(case, model label, seed)``: the record lives at ``out/<case>/<label>_seed<k>.json``."""
+
+    @abc.abstractmethod
+    def configs(self) -> dict:
+        """``{"config": ..., "model_config": ...}`` as stored in this run's record (JSON types)."""
+
+    @abc.abstractmethod
+    def execute(self) -> dict:
+        """Run it; its record."""
 
     def path(self, out: Path) -> Path:
         """Where this run's result lives."""
-        return Path(out) / self.case.name / f"{self.model.name}_seed{self.seed}.json"
-
-    def configs(self) -> dict:
-        """The case and model configs as stored in this run's record (JSON types)."""
-        return json.loads(
-            json.dumps({"config": to_mapping(self.case), "model_config": to_mapping(self.model)})
-        )
+        case, label, seed = self.key()
+        return Path(out) / case / f"{label}_seed{seed}.json"
 
     def stored_record(self, out: Path) -> dict | None:
         """This run's record in ``out`` if it was made with this run's case and model configs, else None."""
@@ -58,6 +65,26 @@ class Run:
             logger.info("%s was stored with another config: running it again", path)
             return None
         return record
+
+
+@dataclass(frozen=True)
+class Run(StoredRun):
+    """One (case, model, seed) triple of a reproduction."""
+
+    case: TeleopConfig
+    model: ModelConfig
+    seed: int
+
+    def key(self) -> tuple[str, str, int]:
+        return self.case.name, self.model.name, self.seed
+
+    def configs(self) -> dict:
+        return json.loads(
+            json.dumps({"config": to_mapping(self.case), "model_config": to_mapping(self.model)})
+        )
+
+    def execute(self) -> dict:
+        return execute(self)
 
 
 def load_records(out: Path) -> list[dict]:
@@ -102,12 +129,17 @@ def grid_runs(
     for case in cases:
         for combination in itertools.product(*grid.values()):
             setting = dict(zip(grid, combination))
-            label = case.model.name
-            if setting:
-                label += "[" + ",".join(f"{key}={value}" for key, value in setting.items()) + "]"
+            label = setting_label(case.model.name, setting)
             model = replace(case.model, params={**case.model.params, **setting}, label=label)
             runs += [Run(case, model, seed) for seed in (case.seeds if seeds is None else seeds)]
     return runs
+
+
+def setting_label(name: str, setting: Mapping[str, Any]) -> str:
+    """How a store labels the model ``name`` at ``setting``: ``name`` alone, or ``name[key=value,...]``."""
+    if not setting:
+        return name
+    return name + "[" + ",".join(f"{key}={value}" for key, value in setting.items()) + "]"
 
 
 def execute(run: Run) -> dict:
@@ -132,7 +164,7 @@ def execute(run: Run) -> dict:
 
 
 def execute_all(
-    runs: list[Run],
+    runs: Sequence[StoredRun],
     out: Path,
     *,
     n_jobs: int = 1,
@@ -166,25 +198,19 @@ def execute_all(
     return [records[run.path(out)] for run in runs]
 
 
-def _indexed(index: int, run: Run) -> tuple[int, dict]:
-    """``(index, execute(run))``: results arrive out of order."""
-    return index, execute(run)
+def _indexed(index: int, run: StoredRun) -> tuple[int, dict]:
+    """``(index, run.execute())``: results arrive out of order."""
+    return index, run.execute()
 
 
-def _store(run: Run, record: dict, out: Path) -> None:
+def _store(run: StoredRun, record: dict, out: Path) -> None:
     """Write ``record`` as the run's file, atomically (an interrupted write leaves no partial file)."""
     path = run.path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(path.name + ".partial")
     partial.write_text(json.dumps(record, indent=2))
     partial.replace(path)
-    logger.info(
-        "%s / %s / seed %d: frozen RMSE %.4f m",
-        run.case.name,
-        run.model.name,
-        run.seed,
-        record["summary"]["frozen_rmse"],
-    )
+    logger.info("%s / %s / seed %d: stored", *run.key())
 
 
 @contextlib.contextmanager

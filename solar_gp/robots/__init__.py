@@ -16,6 +16,7 @@ from solar_gp.robots.trajectories import (
     setpoints,
     spiral,
     star,
+    tour,
     triangle,
 )
 
@@ -39,5 +40,6 @@ __all__ = [
     "spatial_arm",
     "spiral",
     "star",
+    "tour",
     "triangle",
 ]

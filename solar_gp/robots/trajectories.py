@@ -31,6 +31,7 @@ __all__ = [
     "setpoints",
     "spiral",
     "star",
+    "tour",
     "triangle",
 ]
 
@@ -220,6 +221,59 @@ def setpoints(goals: ArrayLike, steps_per_goal: int = 1, *, interpolate: bool = 
     return np.vstack([goals[:1], legs.transpose(1, 0, 2).reshape(-1, goals.shape[1])])
 
 
+def tour(
+    centre: ArrayLike,
+    num_points: int = 40,
+    *,
+    offsets: ArrayLike,
+    shape: str = "circle",
+    closed: bool = True,
+    **shape_params: object,
+) -> NDArray[np.float64]:
+    """A workspace tour: the sub-path ``shape`` at each region in turn, joined by straight transits.
+
+    Region ``k`` is centred at ``centre + offsets[k]``; its sub-path is ``make_trajectory(shape,
+    centre=..., num_points=num_points, **shape_params)`` (a small loop, say). Consecutive sub-paths are
+    joined by a straight segment from the last waypoint of one to the first of the next, with waypoints
+    as far apart as the sub-paths' mean step, so the whole tour has about one spacing.
+
+    :param centre: [d] the first region's centre (d = 2 or 3).
+    :param num_points: waypoints of each region's sub-path.
+    :param offsets: [K, d] region centres relative to ``centre``; the first is usually zero.
+    :param shape: a name of :data:`TRAJECTORIES` other than ``"tour"`` and ``"setpoints"``.
+    :param closed: add a transit from the last region back to the first, so the tour can be looped.
+    :param shape_params: the sub-path's own arguments (``radius``, ``normal``, ``rotation``, ...).
+    :returns: ``num_waypoints x d`` waypoints: sub-path 0, transit, sub-path 1, ... (, transit back).
+    """
+    centre = _as_centre(centre)
+    offsets = np.asarray(offsets, dtype=float)
+    if offsets.ndim != 2 or offsets.shape[0] == 0 or offsets.shape[1] != centre.size:
+        raise ValueError(f"offsets must have shape (K, {centre.size}) with K >= 1, got {offsets.shape}")
+    if not np.all(np.isfinite(offsets)):
+        raise ValueError("offsets contains NaN or infinite values")
+    if shape in ("tour", "setpoints") or shape not in TRAJECTORIES:
+        valid = sorted(set(TRAJECTORIES) - {"tour", "setpoints"})
+        raise ValueError(f"shape must be one of {', '.join(valid)}, got {shape!r}")
+    regions = [
+        TRAJECTORIES[shape](centre=centre + offset, num_points=num_points, **shape_params)
+        for offset in offsets
+    ]
+    step = np.mean([np.linalg.norm(np.diff(region, axis=0), axis=1).mean() for region in regions])
+    pieces = [regions[0]]
+    for previous, region in zip(regions, regions[1:]):
+        pieces += [_transit(previous[-1], region[0], step), region]
+    if closed and len(regions) > 1:
+        pieces.append(_transit(regions[-1][-1], regions[0][0], step))
+    return np.vstack(pieces)
+
+
+def _transit(start: NDArray[np.float64], end: NDArray[np.float64], step: float) -> NDArray[np.float64]:
+    """Waypoints strictly between ``start`` and ``end`` on the straight line, about ``step`` apart."""
+    num_steps = max(int(np.ceil(np.linalg.norm(end - start) / step)), 1)
+    fractions = np.arange(1, num_steps)[:, np.newaxis] / num_steps
+    return start + fractions * (end - start)
+
+
 TRAJECTORIES: dict[str, Callable[..., NDArray[np.float64]]] = {
     "circle": circle,
     "helix": helix,
@@ -228,6 +282,7 @@ TRAJECTORIES: dict[str, Callable[..., NDArray[np.float64]]] = {
     "setpoints": setpoints,
     "spiral": spiral,
     "star": star,
+    "tour": tour,
     "triangle": triangle,
 }
 """Trajectory functions by name, for configs."""
