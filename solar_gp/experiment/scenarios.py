@@ -12,7 +12,8 @@ A scenario (one ``configs/scenarios/<name>.yaml``, read into :class:`ScenarioCon
 Each scenario compares the methods of :data:`METHODS`: SOLAR-GP at its defaults
 (``SolarGP(num_inducing=M)`` plus only what the scenario must set, plus the caller's ``settings``), its
 base model alone, one streaming SGP of the same M, one holding SOLAR-GP's total inducing count (known
-only after the SOLAR-GP run, so run after it in the same job), and the SGPR refit where affordable.
+only after the SOLAR-GP run, so run in a second round, and shared by the settings that end with the
+same count), and the SGPR refit where affordable.
 Runs are stored in the resumable result store of :mod:`.sweep`; :func:`run_scenarios` runs them and
 returns :class:`ScenarioResults`, whose :meth:`~ScenarioResults.targets` computes the target checks of
 docs/scenarios.md.
@@ -57,6 +58,10 @@ COMPARATORS = {"ssgp": (SSGP, "streaming_sgp"), "sgpr": (SGPR, "batch_sgpr")}
 """Comparators that do not depend on SOLAR-GP's settings (run once per store): run name -> (method,
 model kind of :data:`~solar_gp.experiment.runner.MODELS`); each is built with the scenario's M and
 ``baseline`` arguments."""
+
+SINGLE_MODELS = {**COMPARATORS, "ssgp_total": (SSGP_TOTAL, "streaming_sgp")}
+"""Every single-model method: the comparators and the SSGP holding SOLAR-GP's total inducing count (run
+after SOLAR-GP, labelled ``ssgp_total_M<count>``, so settings with the same count share it)."""
 
 QUICK_MAX_ITERS = 10
 """Optimiser iterations of every method in the quick form (:func:`quick_form`)."""
@@ -362,31 +367,25 @@ def _run_stream_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
     X_test, F_test = stream_test_set(scenario.stream, seed)
     solar = build_model(_solar_config(scenario, settings), seed)
     seconds = _streamed(solar, batches)
-    total = total_inducing(solar)
-    figures = {
-        SOLAR: {**_stream_figures(solar, solar.predict, X_test, F_test, seconds), "num_inducing": total},
+    return {
+        SOLAR: {
+            **_stream_figures(solar, solar.predict, X_test, F_test, seconds),
+            "num_inducing": total_inducing(solar),
+        },
         BASE: {
             **_stream_figures(None, solar.base_model.predict, X_test, F_test, []),
             "num_inducing": int(solar.base_model.Z.shape[0]),
         },
     }
-    chain = build_model(_total_chain_config(scenario, total), seed)
-    seconds = _streamed(chain, batches)
-    figures[SSGP_TOTAL] = {
-        **_stream_figures(chain, chain.predict, X_test, F_test, seconds),
-        "num_inducing": total,
-    }
-    return figures
 
 
-def _run_stream_comparator(scenario: ScenarioConfig, seed: int, comparator: str) -> dict:
-    method, config = _comparator_config(scenario, comparator)
+def _run_stream_single(scenario: ScenarioConfig, seed: int, config: ModelConfig) -> dict:
     batches = stream_batches(scenario.stream, seed)
     X_test, F_test = stream_test_set(scenario.stream, seed)
     model = build_model(config, seed)
     seconds = _streamed(model, batches)
     figures = _stream_figures(model, model.predict, X_test, F_test, seconds)
-    return {method: {**figures, "num_inducing": scenario.num_inducing}}
+    return {**figures, "num_inducing": config.params["num_inducing"]}
 
 
 # ----------------------------------------------------------------------------------------------- teleop
@@ -421,10 +420,9 @@ def _run_teleop_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
     case = scenario.teleop.case(scenario.name, _solar_config(scenario, settings))
     solar = build_model(case.model, seed)
     result = run_case(case, seed, regressor=solar)
-    total = total_inducing(solar)
     base = solar.base_model
-    figures = {
-        SOLAR: _teleop_figures(result, total),
+    return {
+        SOLAR: _teleop_figures(result, total_inducing(solar)),
         BASE: {
             "rmse": _frozen_pass_rmse(base.predict, scenario),
             "relative_rmse": float("nan"),
@@ -433,14 +431,11 @@ def _run_teleop_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
             "num_inducing": int(base.Z.shape[0]),
         },
     }
-    figures[SSGP_TOTAL] = _teleop_figures(run_case(case, seed, _total_chain_config(scenario, total)), total)
-    return figures
 
 
-def _run_teleop_comparator(scenario: ScenarioConfig, seed: int, comparator: str) -> dict:
-    method, config = _comparator_config(scenario, comparator)
+def _run_teleop_single(scenario: ScenarioConfig, seed: int, config: ModelConfig) -> dict:
     result = run_case(scenario.teleop.case(scenario.name, config), seed)
-    return {method: _teleop_figures(result, scenario.num_inducing)}
+    return _teleop_figures(result, config.params["num_inducing"])
 
 
 # ------------------------------------------------------------------------------------------ the models
@@ -451,15 +446,9 @@ def _solar_config(scenario: ScenarioConfig, settings: Mapping[str, Any]) -> Mode
     return ModelConfig("solar", {"num_inducing": scenario.num_inducing, **scenario.solar, **settings})
 
 
-def _total_chain_config(scenario: ScenarioConfig, total: int) -> ModelConfig:
-    """One streaming SGP holding SOLAR-GP's ``total`` inducing count."""
-    return ModelConfig("streaming_sgp", {**scenario.baseline, "num_inducing": total})
-
-
-def _comparator_config(scenario: ScenarioConfig, comparator: str) -> tuple[str, ModelConfig]:
-    """``(method, model config)`` of a comparator of :data:`COMPARATORS` with the scenario's M."""
-    method, kind = COMPARATORS[comparator]
-    return method, ModelConfig(kind, {**scenario.baseline, "num_inducing": scenario.num_inducing})
+def _single_config(scenario: ScenarioConfig, method: str, num_inducing: int) -> ModelConfig:
+    """A single-model method of :data:`SINGLE_MODELS` with ``num_inducing`` inducing inputs."""
+    return ModelConfig(SINGLE_MODELS[method][1], {**scenario.baseline, "num_inducing": num_inducing})
 
 
 # ----------------------------------------------------------------------------------------- stored runs
@@ -467,47 +456,46 @@ def _comparator_config(scenario: ScenarioConfig, comparator: str) -> tuple[str, 
 
 @dataclass(frozen=True)
 class ScenarioRun(StoredRun):
-    """One job of the suite: SOLAR-GP at ``settings`` (with its base alone and SSGP (total M)), or one
-    comparator of :data:`COMPARATORS`, on one scenario and seed."""
+    """One job of the suite on one scenario and seed: SOLAR-GP at ``settings`` (with its base model
+    alone), or a single-model method of :data:`SINGLE_MODELS` with ``num_inducing`` inducing inputs."""
 
     scenario: ScenarioConfig
-    method: str  # "solar" or a key of COMPARATORS
+    method: str  # "solar" or a key of SINGLE_MODELS
     seed: int
     settings: Mapping[str, Any] = field(default_factory=dict)
     label: str = "solar"
+    num_inducing: int | None = None  # single models; None: the scenario's M
 
     def key(self) -> tuple[str, str, int]:
         return self.scenario.name, self.label, self.seed
 
     def configs(self) -> dict:
-        settings = dict(self.settings) if self.method == "solar" else {}
-        return json.loads(
-            json.dumps(
-                {
-                    "config": to_mapping(self.scenario),
-                    "model_config": {"method": self.method, "settings": settings},
-                }
-            )
-        )
+        if self.method == "solar":
+            model = {"method": "solar", "settings": dict(self.settings)}
+        else:
+            model = {"method": self.method, "num_inducing": self._single_inducing()}
+        return json.loads(json.dumps({"config": to_mapping(self.scenario), "model_config": model}))
+
+    def _single_inducing(self) -> int:
+        return self.scenario.num_inducing if self.num_inducing is None else self.num_inducing
 
     def execute(self) -> dict:
         scenario, seed = self.scenario, self.seed
-        if scenario.kind == "stream":
-            if self.method == "solar":
-                methods = _run_stream_solar(scenario, seed, self.settings)
-            else:
-                methods = _run_stream_comparator(scenario, seed, self.method)
-        elif self.method == "solar":
-            methods = _run_teleop_solar(scenario, seed, self.settings)
+        stream = scenario.kind == "stream"
+        if self.method == "solar":
+            run = _run_stream_solar if stream else _run_teleop_solar
+            methods = run(scenario, seed, self.settings)
         else:
-            methods = _run_teleop_comparator(scenario, seed, self.method)
+            run = _run_stream_single if stream else _run_teleop_single
+            config = _single_config(scenario, self.method, self._single_inducing())
+            methods = {SINGLE_MODELS[self.method][0]: run(scenario, seed, config)}
         return {
             "case": scenario.name,
             "model": self.label,
             "seed": seed,
             "regime": scenario.regime,
             "kind": scenario.kind,
-            "output_scale": scenario.stream.output_scale if scenario.kind == "stream" else 1.0,
+            "output_scale": scenario.stream.output_scale if stream else 1.0,
             "methods": methods,
             **self.configs(),
         }
@@ -520,11 +508,12 @@ def scenario_runs(
     label: str | None = None,
     seeds: Sequence[int] | None = None,
 ) -> list[ScenarioRun]:
-    """Every job of ``scenarios``: SOLAR-GP at ``settings`` and each comparator, over ``seeds`` (default:
-    each scenario's). The comparators do not depend on ``settings`` and are stored once."""
+    """The first jobs of ``scenarios``: SOLAR-GP at ``settings`` and each comparator, over ``seeds``
+    (default: each scenario's). The comparators do not depend on ``settings`` and are stored once; the
+    SSGP of SOLAR-GP's total M comes after, from :func:`total_chain_runs`."""
     settings = dict(settings or {})
     label = label or setting_label("solar", settings)
-    if label in COMPARATORS:
+    if label in COMPARATORS or label.startswith("ssgp_total"):
         raise ValueError(f"label {label!r} is a comparator's; choose another")
     runs = []
     for scenario in scenarios:
@@ -532,6 +521,20 @@ def scenario_runs(
             runs.append(ScenarioRun(scenario, "solar", seed, settings, label))
             runs += [ScenarioRun(scenario, name, seed, label=name) for name in scenario.comparators]
     return runs
+
+
+def total_chain_runs(runs: Sequence[ScenarioRun], records: Sequence[dict]) -> list[ScenarioRun]:
+    """For each SOLAR-GP run of ``runs`` and its record, the SSGP holding SOLAR-GP's total inducing count
+    (labelled ``ssgp_total_M<count>``: settings that end with the same count share one run)."""
+    chains = {}
+    for run, record in zip(runs, records):
+        if run.method == "solar":
+            total = int(record["methods"][SOLAR]["num_inducing"])
+            chain = ScenarioRun(
+                run.scenario, "ssgp_total", run.seed, label=f"ssgp_total_M{total}", num_inducing=total
+            )
+            chains[chain.key()] = chain
+    return list(chains.values())
 
 
 # --------------------------------------------------------------------------------------------- results
@@ -672,10 +675,17 @@ class ScenarioResults:
     def of(self, scenario: str, label: str) -> dict[str, list[MethodResult]]:
         """``{method: [result per seed, by seed]}`` for SOLAR-GP at ``label`` on ``scenario``, the
         settings-independent comparators included."""
+        mine = [r for r in self.results if r.scenario == scenario]
+        totals = {(r.seed, r.num_inducing) for r in mine if r.label == label and r.method == SOLAR}
+
+        def belongs(result: MethodResult) -> bool:
+            if result.method == SSGP_TOTAL:
+                return (result.seed, result.num_inducing) in totals
+            return result.label == label or result.label in COMPARATORS
+
         table: dict[str, list[MethodResult]] = {}
-        for result in sorted(self.results, key=lambda r: (METHODS.index(r.method), r.seed)):
-            if result.scenario == scenario and (result.label == label or result.label in COMPARATORS):
-                table.setdefault(result.method, []).append(result)
+        for result in sorted(filter(belongs, mine), key=lambda r: (METHODS.index(r.method), r.seed)):
+            table.setdefault(result.method, []).append(result)
         return table
 
     def summary(self, scenario: str, label: str) -> list[MethodSummary]:
@@ -804,8 +814,10 @@ def run_scenarios(
     scenarios = load_scenarios(names, directory)
     if quick:
         scenarios = [quick_form(scenario) for scenario in scenarios]
+    options = {"n_jobs": n_jobs, "force": force, "scheduler": scheduler, "progress": progress}
     runs = scenario_runs(scenarios, settings=settings, label=label, seeds=seeds)
-    records = execute_all(runs, Path(out), n_jobs=n_jobs, force=force, scheduler=scheduler, progress=progress)
+    records = execute_all(runs, Path(out), **options)
+    records += execute_all(total_chain_runs(runs, records), Path(out), **options)
     return ScenarioResults.from_records(records)
 
 
