@@ -13,7 +13,7 @@ teleop:
   trajectory:
     shape: tour
     num_points: 20
-    centre_offset: [-0.03, 0.03, 0.0424]   # the first loop starts at the neutral hand position
+    centre_offset: [-0.03, 0.03, 0.0424264]   # the first loop starts at the neutral hand position
     params:
       radius: 0.06
       normal: [1.0, 1.0, 0.0]

@@ -151,8 +151,9 @@ class StreamConfig:
             )
         dims = STREAM_FUNCTIONS[self.function][1]
         if self.input_dim not in dims:
+            takes = " or ".join(f"{dim}-D" for dim in dims)
             raise ValueError(
-                f"stream.function {self.function!r} takes {dims}-D inputs; domain {self.domain!r} is "
+                f"stream.function {self.function!r} takes {takes} inputs; domain {self.domain!r} is "
                 f"{self.input_dim}-D"
             )
         if self.centre is not None and len(self.centre) != self.input_dim:
