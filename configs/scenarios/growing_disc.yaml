@@ -1,6 +1,6 @@
-# A 2-D input disc whose radius grows from 0.5 to 4 over 18 batches, each batch drawn from the ring the
+# A 2-D input disc whose radius grows from 0.5 to 3 over 15 batches, each batch drawn from the ring the
 # growth added; outputs are two plane waves of unit frequency, sin(a.x) and cos(b.x), + N(0, 0.05^2).
-# 15 inducing inputs per model cover a few square units: far less than the final disc (about 50).
+# 15 inducing inputs per model cover a few square units: far less than the final disc (about 28).
 name: growing_disc
 kind: stream
 regime: growing
@@ -9,7 +9,7 @@ stream:
   function: waves
   domain: disc
   start_extent: 0.5
-  end_extent: 4.0
-  num_batches: 18
+  end_extent: 3.0
+  num_batches: 15
   batch_size: 25
   noise: 0.05
