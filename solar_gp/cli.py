@@ -249,9 +249,11 @@ def _print_scenario_table(results: ScenarioResults, scenario: str, label: str) -
     for row in rows:
         spread = f"{row.rmse * factor:.4g} ({row.rmse_std * factor:.2g})"
         if teleop:
-            passes = f" {row.first_pass_rmse * 1e3:10.3g} {row.last_train_pass_rmse * 1e3:10.3g}"
+            passes = (
+                f" {_figure(row.first_pass_rmse * 1e3):>10s} {_figure(row.last_train_pass_rmse * 1e3):>10s}"
+            )
         else:
-            passes = f" {row.relative_rmse:9.3g}"
+            passes = f" {_figure(row.relative_rmse):>9s}"
         print(
             f"{row.method:16s} {spread:>22s} {row.worst_to_median:9.2f}{passes} "
             f"{_seconds(row.median_update_seconds):>10s} {_seconds(row.p95_update_seconds):>10s} "
@@ -261,6 +263,10 @@ def _print_scenario_table(results: ScenarioResults, scenario: str, label: str) -
 
 def _seconds(value: float) -> str:
     return "-" if np.isnan(value) else f"{value:.3f} s"
+
+
+def _figure(value: float) -> str:
+    return "-" if np.isnan(value) else f"{value:.3g}"
 
 
 def _print_targets(results: ScenarioResults, label: str) -> None:

@@ -215,11 +215,11 @@ class ScenarioConfig:
     :param baseline: keyword arguments of every comparator (streaming SGPs, SGPR refit).
     :param comparators: names of :data:`COMPARATORS` to run (leave ``sgpr`` out where it is not
         affordable, e.g. on a long stream).
+    :param seeds: the seeds of the stream's draws, or of the loop and the models.
     """
 
     name: str = ""
     kind: Literal["stream", "teleop"] = "stream"
-    description: str = ""
     regime: str = "growing"
     num_inducing: int = 25
     solar: dict[str, Any] = field(default_factory=dict)
