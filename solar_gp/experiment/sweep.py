@@ -5,7 +5,8 @@ Each finished run is written as JSON (its resolved config and the loop's summary
 not run again, so an interrupted reproduction resumes where it stopped, and a run whose config has
 changed since it was stored is run afresh. Runs execute in local processes (joblib) or, given a
 scheduler's address, on a Dask distributed cluster; either way the calling process writes every
-record as it arrives, so workers need no access to the store.
+record as it arrives, so workers need no access to the store. Other run kinds (the scenario suite's,
+:mod:`.scenarios`) share the store by subclassing :class:`StoredRun`.
 """
 
 from __future__ import annotations
