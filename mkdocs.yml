@@ -21,6 +21,7 @@ nav:
   - Design: design.md
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md
+  - Scenario suite: scenarios.md
   - Training: training.md
   - Runtime: runtime.md
   - File format: file-format.md

@@ -138,7 +138,9 @@ def test_bench_update_prints_both_costs_at_every_size(capsys):
     for row in rows:
         solar, refit, evaluations, ratio = float(row[2]), float(row[3]), int(row[4]), float(row[5])
         assert solar > 0 and refit > 0 and 0 < evaluations <= 400
-        assert ratio == pytest.approx(refit / solar, abs=0.1)
+        # the ratio of the unrounded times, so within what the times' three printed decimals allow
+        half = 0.0005
+        assert (refit - half) / (solar + half) - 0.05 <= ratio <= (refit + half) / (solar - half) + 0.05
     assert lines[4].startswith("growth 40 -> 60 pairs")
 
 

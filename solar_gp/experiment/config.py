@@ -220,7 +220,8 @@ def _check_arguments(
     what: str,
     set_by_config: Iterable[str] = (),
 ) -> None:
-    """Check the keyword ``arguments`` for ``function``: names it takes, types its annotations state.
+    """Check the keyword ``arguments`` for ``function``: names it takes (any, for a function with
+    ``**kwargs``, which passes them on and checks them itself), types its annotations state.
 
     Only simple annotations (``int``, ``float``, ``str``, ``bool``, optionally ``| None``) are checked;
     the function still validates values.
@@ -234,8 +235,9 @@ def _check_arguments(
         for name, parameter in signature.parameters.items()
         if parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
     } - set(set_by_config)
+    open_ended = any(parameter.kind == parameter.VAR_KEYWORD for parameter in signature.parameters.values())
     for name in arguments:
-        if name not in takes:
+        if name not in takes and not open_ended:
             raise ConfigError(
                 f"{KEY}: {what} got an unexpected keyword argument {name!r}"
                 f"{_suggestion(name, takes)}; it takes {sorted(takes)}",

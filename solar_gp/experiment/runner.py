@@ -90,10 +90,16 @@ def build_model(config: ModelConfig, seed: int):
         raise ValueError(f"model {config.kind!r}: {err}") from None
 
 
-def run_case(config: TeleopConfig, seed: int, model: ModelConfig | None = None) -> TeleopResult:
+def run_case(
+    config: TeleopConfig, seed: int, model: ModelConfig | None = None, *, regressor=None
+) -> TeleopResult:
     """Run one case with one seed, with the case's model or with ``model`` (e.g. a baseline); in the
-    sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set."""
-    return train_case(config, seed, model)[0]
+    sequential loop, or in the parallel runtime when ``config.loop.rate_hz`` is set.
+
+    :param regressor: an uninitialised model to run instead of building one from a config (the caller
+        keeps it, trained, for what the result does not hold); ``model`` is then ignored.
+    """
+    return train_case(config, seed, model, regressor=regressor)[0]
 
 
 def train_case(
@@ -101,11 +107,13 @@ def train_case(
     seed: int,
     model: ModelConfig | None = None,
     *,
+    regressor=None,
     checkpoint: Checkpoint | None = None,
     resume: tuple[LoopState, Any] | None = None,
 ) -> tuple[TeleopResult, Any]:
     """:func:`run_case`, and the model it trained: ``(result, model)``.
 
+    :param regressor: as in :func:`run_case`.
     :param checkpoint: checkpoints to write (the sequential loop only).
     :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
     """
@@ -117,7 +125,10 @@ def train_case(
     _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
     loop = config.loop
-    model = build_model(model or config.model, seed) if resume is None else resume[1]
+    if resume is not None:
+        model = resume[1]
+    else:
+        model = build_model(model or config.model, seed) if regressor is None else regressor
     options = {
         "q0": q0,
         "rng": seed,

@@ -7,13 +7,16 @@ whose config has changed since it was stored is run afresh. A damaged record (no
 that run) is named in a warning, moved aside to ``<name>.damaged`` and run again. Runs execute in
 local processes (joblib's loky workers, which exit when the sweep's process dies, even by SIGKILL) or,
 given a scheduler's address, on a Dask distributed cluster; either way the calling process writes
-every record as it arrives, so workers need no access to the store. See docs/results.md.
+every record as it arrives, so workers need no access to the store. Other run kinds (the scenario
+suite's, :mod:`.scenarios`) share the store by subclassing :class:`StoredRun`. See docs/results.md.
 """
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import itertools
+import json
 import logging
 import os
 import threading
@@ -37,20 +40,64 @@ PARENT_POLL_SECONDS = 0.5
 """How often a local worker checks that the sweep's process is still alive."""
 
 
-@dataclass(frozen=True)
-class Run:
-    """One (case, model, seed) triple of a reproduction."""
+class StoredRun(abc.ABC):
+    """A run kind of the result store: where its record lives, the configs that made it, how to run it.
 
-    case: TeleopConfig
-    model: ModelConfig
-    seed: int
+    The record of a run lives at ``out/<case>/<label>_seed<k>.json`` (its :meth:`key`). By default a
+    record is a JSON mapping holding at least ``case``, ``model``, ``seed`` and the ``config`` and
+    ``model_config`` of :meth:`configs`; a run kind with a typed record overrides :meth:`read_record`,
+    :meth:`write_record` and :meth:`record_configs` (as :class:`Run` does with
+    :class:`~.records.RunRecord`).
+    """
+
+    @abc.abstractmethod
+    def key(self) -> tuple[str, str, int]:
+        """``(case, model label, seed)``."""
+
+    @abc.abstractmethod
+    def configs(self) -> dict:
+        """``{"config": ..., "model_config": ...}`` as stored in this run's record (JSON types)."""
+
+    @abc.abstractmethod
+    def execute(self):
+        """Run it; its record."""
+
+    @staticmethod
+    def read_record(path: Path):
+        """The record stored at ``path``. :raises ValueError: naming the file, for a damaged one."""
+        try:
+            record = json.loads(Path(path).read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise ValueError(f"{path}: not a readable JSON record ({err})") from None
+        missing = [key for key in ("case", "model", "seed", "config", "model_config") if key not in record]
+        if not isinstance(record, dict) or missing:
+            raise ValueError(f"{path}: not a run record (lacks {missing or 'a mapping'})")
+        return record
+
+    @staticmethod
+    def write_record(record, path: Path) -> None:
+        """Write ``record`` at ``path`` atomically (an interrupted write leaves no partial file)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(path.name + ".partial")
+        partial.write_text(json.dumps(record, indent=2))
+        partial.replace(path)
+
+    @staticmethod
+    def record_configs(record) -> dict:
+        """The ``config`` and ``model_config`` a stored record was made with."""
+        return {key: record.get(key) for key in ("config", "model_config")}
+
+    @staticmethod
+    def record_key(record) -> tuple[str, str, int]:
+        """``(case, model label, seed)`` of a stored record."""
+        return record["case"], record["model"], record["seed"]
 
     def path(self, out: Path) -> Path:
         """Where this run's record lives."""
-        return Path(out) / record_path(self.case.name, self.model.name, self.seed)
+        return Path(out) / record_path(*self.key())
 
-    def stored_record(self, out: Path) -> RunRecord | None:
-        """This run's record in ``out`` if it was made with this run's case and model configs, else None.
+    def stored_record(self, out: Path):
+        """This run's record in ``out`` if it was made with this run's configs, else None.
 
         A damaged record is named in a warning and moved aside to ``<name>.damaged``.
         """
@@ -58,21 +105,54 @@ class Run:
         if not path.exists():
             return None
         try:
-            record = RunRecord.read(path)
+            record = self.read_record(path)
         except ValueError as err:
             aside = path.with_name(path.name + ".damaged")
             path.replace(aside)
             logger.warning("damaged run record: %s; moved to %s and run again", err, aside.name)
             return None
-        if record.configs() != configs_json(self.case, self.model):
+        if self.record_configs(record) != self.configs():
             logger.info("%s was stored with another config: running it again", path)
             return None
         return record
 
 
-def load_records(out: Path) -> list[RunRecord]:
-    """Every record stored in the result store ``out`` (``<case>/<model>_seed<k>.json``), sorted by
-    (case, model, seed); a damaged record is named in a warning and skipped.
+@dataclass(frozen=True)
+class Run(StoredRun):
+    """One (case, model, seed) triple of a reproduction; its record is a :class:`~.records.RunRecord`."""
+
+    case: TeleopConfig
+    model: ModelConfig
+    seed: int
+
+    def key(self) -> tuple[str, str, int]:
+        return self.case.name, self.model.name, self.seed
+
+    def configs(self) -> dict:
+        return configs_json(self.case, self.model)
+
+    def execute(self) -> RunRecord:
+        return execute(self)
+
+    read_record = staticmethod(RunRecord.read)
+
+    @staticmethod
+    def write_record(record: RunRecord, path: Path) -> None:
+        record.write(path)
+
+    @staticmethod
+    def record_configs(record: RunRecord) -> dict:
+        return record.configs()
+
+    @staticmethod
+    def record_key(record: RunRecord) -> tuple[str, str, int]:
+        return record.case, record.model, record.seed
+
+
+def load_records(out: Path, kind: type[StoredRun] = Run) -> list:
+    """Every record of run kind ``kind`` stored in the result store ``out``
+    (``<case>/<model>_seed<k>.json``), sorted by (case, model, seed); a damaged record is named in a
+    warning and skipped.
 
     :raises ValueError: when ``out`` is not a directory or holds no valid record.
     """
@@ -82,15 +162,15 @@ def load_records(out: Path) -> list[RunRecord]:
     records = []
     for path in sorted(out.glob("*/*.json")):
         try:
-            records.append(RunRecord.read(path))
+            records.append(kind.read_record(path))
         except ValueError as err:
             logger.warning("damaged run record: %s; skipped", err)
     if not records:
         raise ValueError(f"result store {str(out)!r} holds no record (<case>/<model>_seed<k>.json)")
-    return sorted(records, key=lambda record: (record.case, record.model, record.seed))
+    return sorted(records, key=kind.record_key)
 
 
-def check_distinct(runs: Sequence[Run]) -> None:
+def check_distinct(runs: Sequence[StoredRun]) -> None:
     """Refuse runs that would share a record: two configs (or model labels) with the same name.
 
     :raises ValueError: naming the shared case, model and seed.
@@ -99,8 +179,9 @@ def check_distinct(runs: Sequence[Run]) -> None:
     for run in runs:
         key = run.path(Path())
         if key in seen:
+            case, label, seed = run.key()
             raise ValueError(
-                f"two runs of case {run.case.name!r}, model {run.model.name!r}, seed {run.seed} would share "
+                f"two runs of case {case!r}, model {label!r}, seed {seed} would share "
                 f"the record {key}: give each case config its own name (and each model its own label)"
             )
         seen.add(key)
@@ -133,12 +214,17 @@ def grid_runs(
     for case in cases:
         for combination in itertools.product(*grid.values()):
             setting = dict(zip(grid, combination))
-            label = case.model.name
-            if setting:
-                label += "[" + ",".join(f"{key}={value}" for key, value in setting.items()) + "]"
+            label = setting_label(case.model.name, setting)
             model = replace(case.model, params={**case.model.params, **setting}, label=label)
             runs += [Run(case, model, seed) for seed in (case.seeds if seeds is None else seeds)]
     return runs
+
+
+def setting_label(name: str, setting: Mapping[str, Any]) -> str:
+    """How a store labels the model ``name`` at ``setting``: ``name`` alone, or ``name[key=value,...]``."""
+    if not setting:
+        return name
+    return name + "[" + ",".join(f"{key}={value}" for key, value in setting.items()) + "]"
 
 
 def execute(run: Run) -> RunRecord:
@@ -147,14 +233,14 @@ def execute(run: Run) -> RunRecord:
 
 
 def execute_all(
-    runs: list[Run],
+    runs: Sequence[StoredRun],
     out: Path,
     *,
     n_jobs: int = 1,
     force: bool = False,
     scheduler: str | None = None,
     progress: bool = False,
-) -> list[RunRecord]:
+) -> list:
     """Run what is not stored yet with its current config (everything with ``force``); all records.
 
     :param n_jobs: local processes (joblib); ignored with ``scheduler``.
@@ -186,21 +272,15 @@ def execute_all(
     return [records[run.path(out)] for run in runs]
 
 
-def _indexed(index: int, run: Run) -> tuple[int, RunRecord]:
-    """``(index, execute(run))``: results arrive out of order."""
-    return index, execute(run)
+def _indexed(index: int, run: StoredRun) -> tuple[int, Any]:
+    """``(index, run.execute())``: results arrive out of order."""
+    return index, run.execute()
 
 
-def _store(run: Run, record: RunRecord, out: Path) -> None:
+def _store(run: StoredRun, record, out: Path) -> None:
     """Write ``record`` as the run's file, atomically (an interrupted write leaves no partial file)."""
-    record.write(run.path(out))
-    logger.info(
-        "%s / %s / seed %d: frozen RMSE %.4f m",
-        run.case.name,
-        run.model.name,
-        run.seed,
-        record.summary["frozen_rmse"],
-    )
+    run.write_record(record, run.path(out))
+    logger.info("%s / %s / seed %d: stored", *run.key())
 
 
 def _exit_with_parent(parent_pid: int) -> None:
