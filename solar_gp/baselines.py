@@ -30,8 +30,9 @@ import GPy
 import numpy as np
 
 from solar_gp.gp import linalg
-from solar_gp.gp.osgpr import OSGPR, next_inducing_inputs
+from solar_gp.gp.osgpr import OSGPR
 from solar_gp.gp.training import train
+from solar_gp.local.inducing import next_inducing_inputs
 from solar_gp.validation import as_count, as_matrix, matching_rows
 
 logger = logging.getLogger(__name__)

@@ -214,3 +214,37 @@ def test_mixture_predict_rejects_a_model_count_mismatch():
     rng = np.random.default_rng(6)
     with pytest.raises(ValueError, match="got 1 models for 2 centres"):
         mixture_predict([sparse_gp(rng, 0.0)], np.zeros((2, 2)), np.ones(2), np.zeros((1, 2)))
+
+
+def test_mixture_predict_with_a_fallback_expert_and_an_output_scale():
+    """The fallback is one more expert of constant proximity; the scale multiplies means and stds."""
+    rng = np.random.default_rng(7)
+    models, centers, W = (
+        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)],
+        np.array([[0.0, 0.0], [2.0, 2.0]]),
+        np.ones(2),
+    )
+    fallback, log_w_fallback, scale = sparse_gp(rng, 1.0), -1.5, 8.0
+    X = rng.normal(size=(6, 2)) + 1.0
+    mean, var = mixture_predict(
+        models,
+        centers,
+        W,
+        X,
+        weighting="precision",
+        output_scale=scale,
+        fallback=fallback,
+        fallback_log_proximity=log_w_fallback,
+    )
+    experts = [*models, fallback]
+    log_w = np.hstack([log_proximity(X, centers, W), np.full((6, 1), log_w_fallback)])
+    expected_mean, expected_var = mixture_predict(
+        experts, np.vstack([centers, [[0.0, 0.0]]]), W, X, weighting="precision"
+    )
+    local = [m.predict(X) for m in experts]
+    p = normalised_rows(np.exp(log_w) / np.hstack([v for _, v in local]))
+    mu = np.stack([m for m, _ in local])
+    np.testing.assert_allclose(mean, scale * np.einsum("nk,knr->nr", p, mu), rtol=1e-12)
+    assert not np.allclose(mean, scale * expected_mean)  # the fallback's proximity is not a centre's
+    with pytest.raises(ValueError, match="fallback_log_proximity"):
+        mixture_predict(models, centers, W, X, fallback=fallback, fallback_log_proximity=-np.inf)

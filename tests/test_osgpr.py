@@ -325,17 +325,3 @@ def test_bad_prior_and_kernel_are_rejected():
         )
     with pytest.raises(ValueError, match="X must be a 2-D"):
         model.update(np.zeros(4), np.zeros((4, 2)))
-
-
-def test_next_inducing_inputs_grows_then_refreshes_old_rows():
-    from solar_gp.gp.osgpr import next_inducing_inputs
-
-    rng = np.random.default_rng(0)
-    Z, X = np.zeros((3, 1)), np.arange(1.0, 11.0)[:, None]
-    grown = next_inducing_inputs(Z, X, 6, 0.0, rng)
-    assert grown.shape == (6, 1) and np.all(grown[:3] == 0) and set(grown[3:, 0]) <= set(X[:, 0])
-    refreshed = next_inducing_inputs(np.zeros((6, 1)), X, 6, 0.5, rng)
-    assert refreshed.shape == (6, 1) and np.count_nonzero(refreshed) == 3
-    full = next_inducing_inputs(np.zeros((8, 1)), X[:2], 6, 1.0, rng)
-    assert full.shape == (8, 1) and np.count_nonzero(full) == 2
-    assert Z.sum() == 0

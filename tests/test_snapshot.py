@@ -103,6 +103,27 @@ def test_fallback_kernels_equal_reference(kernel, num_queries):
     assert_matches_reference(snapshot, models, centers, W, X)
 
 
+@pytest.mark.parametrize("kernel", ["rbf", "matern52"])
+@pytest.mark.parametrize("num_queries", [1, 200])
+def test_fallback_expert_and_output_scale_equal_reference(kernel, num_queries):
+    models, centers, W = first(4, 2, kernel)
+    options = {"weighting": "precision", "output_scale": 0.3, "fallback": models[3]}
+    snapshot = PredictorSnapshot.from_models(
+        models[:3], centers[:3], W, **options, fallback_log_proximity=-2.0
+    )
+    assert snapshot.num_models == 3 and snapshot.num_inducing.shape == (4,)
+    X = queries(np.random.default_rng(num_queries), centers, num_queries)
+    assert_matches_reference(
+        pickle.loads(pickle.dumps(snapshot)),
+        models[:3],
+        centers[:3],
+        W,
+        X,
+        **options,
+        fallback_log_proximity=-2.0,
+    )
+
+
 def test_far_queries_equal_reference():
     models, centers, W = first(4, 2)
     X = np.array([[40.0, -35.0, 20.0], [-60.0, 0.0, 0.0]])  # every w_k underflows in linear space

@@ -10,6 +10,7 @@ import pytest
 from solar_gp import OSGPR, SolarGP
 from solar_gp.gp.training import train
 from solar_gp.local import solar as solar_module
+from solar_gp.local.inducing import generation_radius, within_generation_distance
 
 MAX_ITERS = 30
 
@@ -132,15 +133,15 @@ def test_new_local_models_grow_their_inducing_inputs_to_m():
     assert solar.local_models[1].Z.shape[0] == 6
 
 
-@pytest.mark.parametrize("seeding", ["hyperparameters", "posterior"])
-def test_both_seeding_rules_open_working_models(seeding):
+@pytest.mark.parametrize("seeding", ["hyperparameters", "posterior", "restricted"])
+def test_every_seeding_rule_opens_working_models(seeding):
     solar = grown(
         SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0),
         num_batches=4,
         width=1.5,
     )
     new = solar.local_models[-1]
-    assert (new.prior is not None) == (seeding == "posterior")
+    assert (new.prior is not None) == (seeding != "hyperparameters")
     assert new.Z.shape[0] == 8
     Xs = np.linspace(4.5, 6.0, 20)[:, None]
     assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
@@ -153,6 +154,91 @@ def test_inducing_refresh_mixes_in_new_pairs():
     solar.update(X1, Y1)
     Z = solar.local_models[0].Z.values
     assert np.sum(Z >= 5.0) == 5
+
+
+def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_near_the_new_pairs(
+    monkeypatch,
+):
+    seen = {}
+    original = solar_module.SolarGP._new_local
+
+    def recording(self, base, W, X, Y, region, rng):
+        seen.update(prior=base.streaming_prior(), W=W, X=X)
+        return original(self, base, W, X, Y, region, rng)
+
+    monkeypatch.setattr(solar_module.SolarGP, "_new_local", recording)
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding="restricted", max_iters=MAX_ITERS, seed=0),
+        num_batches=4,
+        width=1.5,
+    )
+    new, base_prior = solar.local_models[-1], seen["prior"]
+    near = within_generation_distance(base_prior.Z, seen["X"], seen["W"], solar.w_gen)
+    assert 0 < near.sum() < base_prior.num_inducing
+    np.testing.assert_array_equal(np.sort(new.prior.Z, axis=0), np.sort(base_prior.Z[near], axis=0))
+    kept = [int(np.flatnonzero(np.all(base_prior.Z == z, axis=1))[0]) for z in new.prior.Z]
+    m, S = base_prior.mean_and_covariance()
+    m_s, S_s = new.prior.mean_and_covariance()
+    np.testing.assert_allclose(m_s, m[kept], atol=1e-9)
+    np.testing.assert_allclose(S_s, S[np.ix_(kept, kept)], atol=1e-9)
+    Xs = np.linspace(4.5, 6.0, 20)[:, None]
+    assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
+
+
+def test_inducing_region_keeps_local_inducing_inputs_in_the_box_around_their_pairs():
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, inducing_region=True, max_iters=MAX_ITERS, seed=0),
+        num_batches=6,
+        width=1.5,
+    )
+    assert solar.num_models >= 3
+    rho = generation_radius(solar.W, solar.w_gen)
+    for k, model in enumerate(solar.local_models[1:], start=1):
+        low, high = solar._state.extents[k]
+        assert np.all(high + rho - (low - rho) < 9.0)  # a region, narrower than the domain [0, 9)
+        assert np.all(model.Z.values >= low - rho - 1e-12) and np.all(model.Z.values <= high + rho + 1e-12)
+
+
+@pytest.mark.parametrize("factor", [2.0**-7, 2.0**13])
+def test_scaled_outputs_give_the_same_fit_at_any_output_scale(factor):
+    """Multiplying Y by a power of two (exact in floating point) multiplies the mean and std by it."""
+    options = {"num_inducing": 6, "w_gen": 0.6, "scale_outputs": True, "max_iters": MAX_ITERS, "seed": 0}
+    unit = SolarGP(**options)
+    scaled = SolarGP(**options)
+    unit.initialize(*sine_batch(0.0, 1.0, seed=0))
+    X0, Y0 = sine_batch(0.0, 1.0, seed=0)
+    scaled.initialize(X0, factor * Y0)
+    for i in range(1, 4):
+        X, Y = sine_batch(i * 1.0, (i + 1) * 1.0, seed=i)
+        unit.update(X, Y)
+        scaled.update(X, factor * Y)
+    assert unit.num_models == scaled.num_models >= 2
+    Xs = np.linspace(-0.5, 4.5, 30)[:, None]
+    mean, var = unit.predict(Xs)
+    scaled_mean, scaled_var = scaled.predict(Xs)
+    np.testing.assert_allclose(scaled_mean, factor * mean, rtol=1e-12, atol=1e-12 * factor)
+    np.testing.assert_allclose(scaled_var, factor**2 * var, rtol=1e-12)
+    for ours, theirs in zip(scaled.snapshot().predict(Xs), (scaled_mean, scaled_var)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-9)
+
+
+def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():
+    solar = grown(SolarGP(num_inducing=6, w_gen=0.8, base_fallback=True, max_iters=MAX_ITERS, seed=0), 5)
+    assert solar.num_models >= 3
+    Xs = np.linspace(-0.5, 6.5, 11)[:, None]
+    d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K]
+    d2_gen = -2.0 * np.log(solar.w_gen)
+    experts = [*solar.local_models, solar.base_model]
+    predictions = [model.predict(Xs) for model in experts]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K + 1]
+    c = solar_module.LOCAL_PRECISION_SHARPNESS
+    p = np.hstack([np.exp(-c * d2 / d2_gen), np.full((len(Xs), 1), np.exp(-c))]) / V
+    p /= p.sum(axis=1, keepdims=True)
+    expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
+    np.testing.assert_allclose(solar.predict(Xs)[0], expected, rtol=1e-9, atol=1e-12)
+    assert p[-1, -1] > 0.5  # beyond the last model's pairs the base model carries the prediction
+    for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
 # ---------------------------------------------------------------- the cap
@@ -250,6 +336,9 @@ def test_predict_shapes_and_positive_variance():
         ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
         ({"base_inducing": 0}, "base_inducing"),
         ({"max_iters": -1}, "max_iters"),
+        ({"inducing_region": "yes"}, "inducing_region"),
+        ({"scale_outputs": 1}, "scale_outputs"),
+        ({"base_fallback": None}, "base_fallback"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):

@@ -113,30 +113,3 @@ class OSGPR(SparseGP):
     def inducing_posterior(self) -> tuple[np.ndarray, np.ndarray]:
         """``(m_b [M, R], S_b [M, M])``: q(f(Z)) of this model; for inspection and tests."""
         return self.streaming_prior().mean_and_covariance()
-
-
-def next_inducing_inputs(
-    Z: np.ndarray, X_new: np.ndarray, num_inducing: int, refresh_fraction: float, rng: np.random.Generator
-) -> np.ndarray:
-    """Initial inducing inputs of the next streaming model (SOLAR-GP §III-3).
-
-    The previous inducing inputs, topped up towards ``num_inducing`` with new inputs drawn at random,
-    then ``refresh_fraction`` of the previous rows replaced by further new inputs ("incorporating new
-    data as part of the initial support points can help bias towards newer data").
-
-    :param Z: [M, d] the previous model's inducing inputs.
-    :param X_new: [N, d] the new batch's inputs.
-    :param num_inducing: the number of inducing inputs to grow towards.
-    :param refresh_fraction: in [0, 1], the fraction of the resulting rows taken from ``X_new``.
-    :param rng: the generator of the random choices.
-    :returns: [max(M, min(num_inducing, M + N)), d], a new array.
-    """
-    fresh = X_new[rng.permutation(X_new.shape[0])]
-    num_old = Z.shape[0]
-    num_top_up = min(max(num_inducing - num_old, 0), fresh.shape[0])
-    Z = np.vstack([Z, fresh[:num_top_up]])
-    fresh = fresh[num_top_up:]
-    num_replaced = min(round(refresh_fraction * Z.shape[0]), num_old, fresh.shape[0])
-    if num_replaced:
-        Z[rng.choice(num_old, num_replaced, replace=False)] = fresh[:num_replaced]
-    return Z

@@ -7,7 +7,10 @@ inducing inputs ``Z_a`` only through its natural parameters relative to the old 
     eta   = S_a^-1 m_a             [M_a, R]
 
 plus a constant of the bound. Carrying these (never ``S_a`` from a noisy prediction plus jitter, see
-MATHS.md) keeps ``Kba Delta Kab`` PSD under any new hyperparameters.
+docs/maths.md) keeps ``Kba Delta Kab`` PSD under any new hyperparameters.
+
+:meth:`StreamingPrior.marginal` restricts q(a) to a subset ``s`` of the old inducing inputs: the exact
+marginal ``q(a_s) = N(m_s, S_ss)``, again as natural parameters relative to ``K_ss``.
 """
 
 from __future__ import annotations
@@ -95,6 +98,52 @@ class StreamingPrior:
         La, LE = self._factors()
         v = linalg.solve_lower(LE, La.T @ self.eta)
         return -0.5 * float(np.sum(v**2)) + 0.5 * self.output_dim * linalg.logdet_from_cholesky(LE)
+
+    def marginal(self, indices) -> StreamingPrior:
+        """The exact marginal of q(a) on the old inducing inputs ``Z[indices]``, as a prior of its own.
+
+        With ``a = [a_s; a_r]``, ``q(a) ∝ p(a) t(a)``, ``t(a) = exp(-a' Delta a / 2 + eta' a)``, the
+        marginal is ``q(a_s) ∝ p(a_s) t_s(a_s)`` where ``t_s`` integrates ``t`` over the prior conditional
+        ``a_r | a_s ~ N(A a_s, C)``, ``A = K_rs K_ss^-1``, ``C = K_rr - K_rs K_ss^-1 K_sr``. With
+        ``H = [I; A]`` (rows in the order s, r), ``Q = C^-1 + Delta_rr`` and ``J`` selecting the r rows::
+
+            Delta_s = H' (Delta - Delta J Q^-1 J' Delta) H        eta_s = H' (eta - Delta J Q^-1 J' eta)
+
+        ``Delta - Delta J Q^-1 J' Delta = (Delta^-1 + J C J')^-1`` is PSD, so ``Delta_s`` is PSD and
+        equals ``S_ss^-1 - K_ss^-1`` without either inverse being formed. ``Q^-1 = Lc (I + Lc' Delta_rr
+        Lc)^-1 Lc'`` with ``Lc = chol(C)``, so only Cholesky factors of PD matrices are taken.
+
+        :param indices: [M_s] distinct indices into the rows of :attr:`Z` (at least one).
+        :returns: a StreamingPrior on ``Z[indices]`` with ``Kaa[indices][:, indices]``.
+        """
+        s = np.asarray(indices, dtype=np.intp).reshape(-1)
+        if s.size == 0 or np.unique(s).size != s.size or s.min() < 0 or s.max() >= self.num_inducing:
+            raise ValueError(
+                f"indices must be distinct row indices in [0, {self.num_inducing}), at least one; got {s!r}"
+            )
+        r = np.setdiff1d(np.arange(self.num_inducing), s)
+        Kss = self.Kaa[np.ix_(s, s)]
+        if r.size == 0:
+            return StreamingPrior(Z=self.Z[s], Kaa=Kss, Delta=self.Delta[np.ix_(s, s)], eta=self.eta[s])
+        Ls = linalg.cholesky(Kss, "Kss, the old prior covariance on the kept inducing inputs")
+        A = linalg.cho_solve(Ls, self.Kaa[np.ix_(s, r)]).T  # [M_r, M_s]  K_rs K_ss^-1
+        C = linalg.symmetrize(self.Kaa[np.ix_(r, r)] - A @ self.Kaa[np.ix_(s, r)])
+        Lc = linalg.cholesky(C, "C, the prior covariance of the dropped inducing inputs given the kept")
+        order = np.concatenate([s, r])
+        Delta = self.Delta[np.ix_(order, order)]
+        eta = self.eta[order]
+        Delta_r = Delta[:, s.size :]  # [M_a, M_r]  Delta J
+        LF = linalg.cholesky(
+            np.eye(r.size) + linalg.symmetrize(Lc.T @ Delta[s.size :, s.size :] @ Lc),
+            "I + Lc' Delta_rr Lc",
+        )
+        B = linalg.solve_lower(LF, Lc.T @ Delta_r.T)  # [M_r, M_a], B' B = Delta J Q^-1 J' Delta
+        Delta_t = linalg.symmetrize(Delta - B.T @ B)
+        eta_t = eta - B.T @ linalg.solve_lower(LF, Lc.T @ eta[s.size :])
+        H = np.vstack([np.eye(s.size), A])  # [M_a, M_s]
+        return StreamingPrior(
+            Z=self.Z[s], Kaa=Kss, Delta=linalg.symmetrize(H.T @ Delta_t @ H), eta=H.T @ eta_t
+        )
 
     def mean_and_covariance(self) -> tuple[np.ndarray, np.ndarray]:
         """``(m_a [M_a, R], S_a [M_a, M_a])`` of q(a); for inspection and tests, never the hot path."""

@@ -94,7 +94,18 @@ def combine(p, means, variances):
     return _moments(p, means.transpose(1, 0, 2), variances.transpose(1, 0, 2))
 
 
-def mixture_predict(models, centers, W, X, *, weighting="paper", top_k=None):
+def mixture_predict(
+    models,
+    centers,
+    W,
+    X,
+    *,
+    weighting="paper",
+    top_k=None,
+    output_scale=1.0,
+    fallback=None,
+    fallback_log_proximity=None,
+):
     """Reference local-model prediction: each model's ``predict``, weighted and combined.
 
     This is the plain composition of GPy predictions, ``log_proximity``, ``mixture_weights`` and
@@ -106,16 +117,32 @@ def mixture_predict(models, centers, W, X, *, weighting="paper", top_k=None):
     :param X: queries, ``[N, d]``
     :param weighting: one of ``WEIGHTING_RULES``
     :param top_k: see :func:`mixture_weights`
+    :param output_scale: ``s``: the models predict ``y / s``; means are multiplied by ``s`` and
+        variances by ``s**2`` before they are weighted
+    :param fallback: one more model, an expert with no centre whose log proximity is
+        ``fallback_log_proximity`` at every query
+    :param fallback_log_proximity: a finite number, required with ``fallback``
     :returns: ``(mean, var)``, each ``[N, R]``
     """
     log_w = log_proximity(X, centers, W)  # [N, K]
     if log_w.shape[1] != len(models):
         raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centres")
+    models = list(models)
+    if fallback is not None:
+        log_w = np.hstack([log_w, np.full((log_w.shape[0], 1), _check_log_proximity(fallback_log_proximity))])
+        models.append(fallback)
     predictions = [m.predict(np.asarray(X, dtype=float)) for m in models]
-    means = np.stack([mu for mu, _ in predictions])  # [K, N, R]
-    variances = np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])  # [K, N, R]
+    means = output_scale * np.stack([mu for mu, _ in predictions])  # [K, N, R]
+    variances = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
     p = mixture_weights(log_w, variances.mean(axis=2).T, weighting, top_k=top_k)
     return combine(p, means, variances)
+
+
+def _check_log_proximity(value):
+    """A fallback expert's log proximity as a float, which must be finite."""
+    if value is None or not np.isfinite(value):
+        raise ValueError(f"fallback_log_proximity must be a finite number, got {value!r}")
+    return float(value)
 
 
 def check_rule(rule, top_k):

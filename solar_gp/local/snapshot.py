@@ -19,7 +19,7 @@ import threading
 import GPy
 import numpy as np
 
-from solar_gp.local.mixture import VARIANCE_FLOOR, _moments, _weights, check_rule
+from solar_gp.local.mixture import VARIANCE_FLOOR, _check_log_proximity, _moments, _weights, check_rule
 from solar_gp.local.partition import _check_metric
 from solar_gp.validation import as_matrix
 
@@ -39,6 +39,7 @@ _STATE = (
     "_kernels",
     "_weighting",
     "_top_k",
+    "_fallback_log_proximity",
 )
 """The pickled attributes."""
 
@@ -68,6 +69,8 @@ class PredictorSnapshot:
     :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+    :param fallback_log_proximity: None, or a finite number: then there is one model more than centres,
+        the last, a fallback expert whose log proximity is this number at every query
     """
 
     __slots__ = _STATE + _DERIVED
@@ -84,12 +87,18 @@ class PredictorSnapshot:
         *,
         weighting="paper",
         top_k=None,
+        fallback_log_proximity=None,
     ):
         top_k = check_rule(weighting, top_k)
         centers = as_matrix(centers, "centers", allow_empty=True)
-        num_models, input_dim = centers.shape
+        input_dim = centers.shape[1]
+        if fallback_log_proximity is not None:
+            fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
+        num_models = centers.shape[0] + (fallback_log_proximity is not None)
         W = _check_metric(W, input_dim)
-        Z, woodbury_vector, woodbury_inv = _check_posteriors(Z, woodbury_vector, woodbury_inv, centers)
+        Z, woodbury_vector, woodbury_inv = _check_posteriors(
+            Z, woodbury_vector, woodbury_inv, num_models, input_dim
+        )
         noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
         if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
             raise ValueError(f"noise_variance must be {num_models} positive numbers")
@@ -110,6 +119,7 @@ class PredictorSnapshot:
             "_kernels": None,
             "_weighting": weighting,
             "_top_k": top_k,
+            "_fallback_log_proximity": fallback_log_proximity,
         }
         if all(_is_plain_rbf(k, input_dim) for k in kernels):
             state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
@@ -121,7 +131,18 @@ class PredictorSnapshot:
         self.__setstate__(state)
 
     @classmethod
-    def from_models(cls, models, centers, W, *, weighting="paper", top_k=None):
+    def from_models(
+        cls,
+        models,
+        centers,
+        W,
+        *,
+        weighting="paper",
+        top_k=None,
+        output_scale=1.0,
+        fallback=None,
+        fallback_log_proximity=None,
+    ):
         """Snapshot of K GPy sparse GP models with Gaussian likelihoods.
 
         :param models: K models exposing ``Z``, ``kern``, ``likelihood`` and a ``posterior`` with
@@ -131,20 +152,30 @@ class PredictorSnapshot:
         :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
         :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
         :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+        :param output_scale: ``s``: the models predict ``y / s``; the snapshot predicts ``y``. Its
+            kernels and noise variances are multiplied by ``s**2``, so ``K(x, Z)`` is too, and its
+            Woodbury vectors divided by ``s`` and Woodbury matrices by ``s**2``: the mean is then
+            ``s K(x, Z) a`` and the variance ``s**2`` times the model's
+        :param fallback: one more model, a fallback expert (see ``fallback_log_proximity``)
+        :param fallback_log_proximity: the fallback expert's log proximity at every query
         """
-        models = list(models)
+        models = list(models) + ([] if fallback is None else [fallback])
         for m in models:
             _check_model(m)
+        if not (np.isfinite(output_scale) and output_scale > 0):
+            raise ValueError(f"output_scale must be a positive number, got {output_scale!r}")
+        s2 = output_scale**2
         return cls(
             centers,
             W,
             Z=[m.Z for m in models],
-            woodbury_vector=[m.posterior.woodbury_vector for m in models],
-            woodbury_inv=[m.posterior.woodbury_inv for m in models],
-            noise_variance=[m.likelihood.variance.item() for m in models],
-            kernels=[m.kern for m in models],
+            woodbury_vector=[m.posterior.woodbury_vector / output_scale for m in models],
+            woodbury_inv=[m.posterior.woodbury_inv / s2 for m in models],
+            noise_variance=[s2 * m.likelihood.variance.item() for m in models],
+            kernels=[_scaled_kernel(m.kern, s2) for m in models],
             weighting=weighting,
             top_k=top_k,
+            fallback_log_proximity=None if fallback is None else fallback_log_proximity,
         )
 
     def predict(self, X):
@@ -174,7 +205,7 @@ class PredictorSnapshot:
 
     def _local_predictions(self, X):
         """``log w`` ``[N, K]``, local means ``[N, K, R]`` and variances ``[N, K]`` at ``X`` ``[N, d]``."""
-        num_models, num_outputs = self._centers.shape[0], self._woodbury_vector.shape[2]
+        num_models, num_outputs = self._Z.shape[0], self._woodbury_vector.shape[2]
         L = self._G @ np.concatenate([X.T, X.T * X.T])  # [K + K M, N]
         L += self._offset[:, None]
         if self._kernels is None:
@@ -289,6 +320,9 @@ class PredictorSnapshot:
         # eq. (11): log w_k = (W c_k)' x - 1/2 W' x**2 - 1/2 c_k' W c_k
         rows = [np.hstack([centers * W, np.broadcast_to(-0.5 * W, centers.shape)])]
         offsets = [-0.5 * (centers * centers) @ W]
+        if self._fallback_log_proximity is not None:  # the fallback expert: a constant log w
+            rows.append(np.zeros((1, 2 * W.shape[0])))
+            offsets.append(np.array([self._fallback_log_proximity]))
         if self._kernels is None:
             # RBF: log k(x, z) = log s2 + (z / l**2)' x - 1/2 (1 / l**2)' x**2 - 1/2 z' (z / l**2)
             inv_l2 = np.broadcast_to(self._lengthscale[:, None, :] ** -2.0, Z.shape)  # [K, M, d]
@@ -343,16 +377,18 @@ def _check_model(m):
         raise ValueError("models with a mean function are not supported")
 
 
-def _check_posteriors(Z, woodbury_vector, woodbury_inv, centers):
+def _check_posteriors(Z, woodbury_vector, woodbury_inv, num_models, input_dim):
     """Validate the per-model posterior arrays; return them as lists of float arrays."""
-    num_models, input_dim = centers.shape
     Z = [np.asarray(z, dtype=float) for z in Z]
     woodbury_vector = [np.asarray(v, dtype=float) for v in woodbury_vector]
     woodbury_inv = [np.asarray(a, dtype=float) for a in woodbury_inv]
     if num_models == 0:
         raise ValueError("a snapshot needs at least one model")
     if not len(Z) == len(woodbury_vector) == len(woodbury_inv) == num_models:
-        raise ValueError(f"Z, woodbury_vector and woodbury_inv must hold one array per centre ({num_models})")
+        raise ValueError(
+            "Z, woodbury_vector and woodbury_inv must hold one array per centre, plus one for a fallback"
+            f" expert ({num_models} in all)"
+        )
     num_outputs = woodbury_vector[0].shape[-1]
     for k, (z, v, a) in enumerate(zip(Z, woodbury_vector, woodbury_inv)):
         m = z.shape[0]
@@ -365,6 +401,17 @@ def _check_posteriors(Z, woodbury_vector, woodbury_inv, centers):
         if not (np.all(np.isfinite(z)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
             raise ValueError(f"the posterior arrays of model {k} must be finite")
     return Z, woodbury_vector, woodbury_inv
+
+
+def _scaled_kernel(kern, factor):
+    """``kern`` itself for ``factor`` 1, else a copy whose covariance is ``factor`` times ``kern``'s."""
+    if factor == 1.0:
+        return kern
+    if type(kern) is GPy.kern.RBF:
+        scaled = kern.copy()
+        scaled.variance = factor * kern.variance.item()
+        return scaled
+    return kern.copy() * GPy.kern.Bias(kern.input_dim, variance=factor)
 
 
 def _is_plain_rbf(kern, input_dim):

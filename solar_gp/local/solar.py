@@ -17,16 +17,23 @@ import numpy as np
 
 from ..gp import OSGPR
 from ..gp.linalg import single_threaded
-from ..gp.osgpr import next_inducing_inputs
 from ..gp.training import train
 from ..validation import as_count, as_matrix, matching_rows
+from .inducing import (
+    bound_inducing_inputs,
+    generation_radius,
+    initial_inducing_inputs,
+    next_inducing_inputs,
+    region_box,
+    within_generation_distance,
+)
 from .mixture import WEIGHTING_RULES, check_rule, mixture_predict
 from .partition import CAP_POLICIES, Partition
 from .snapshot import PredictorSnapshot
 
 logger = logging.getLogger(__name__)
 
-SEEDING_RULES = ("hyperparameters", "posterior")
+SEEDING_RULES = ("hyperparameters", "posterior", "restricted")
 """How a new local model starts (see :class:`SolarGP`)."""
 
 SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
@@ -43,6 +50,8 @@ class _State:
     base: OSGPR
     local: tuple[OSGPR, ...]
     partition: Partition
+    extents: np.ndarray  # [K, 2, d] the smallest and largest input of each local model's pairs
+    output_scale: float  # the models learn Y / output_scale
     num_dropped: int
     rng: np.random.Generator  # advanced by this state's choices of inducing inputs
 
@@ -50,23 +59,17 @@ class _State:
 class SolarGP:
     """Sparse Online Locally Adaptive Regression with Gaussian Processes: a streaming regressor.
 
+    Every default below, what it does and what it was chosen on, is in docs/choices.md.
+
     :param num_inducing: M, inducing inputs per local model.
     :param w_gen: new-model threshold of §III-2: a pair opens a model when max_k w_k < w_gen (eq. 11).
     :param kernel: GPy kernel with a ``lengthscale`` (copied for every model); ``RBF(d, ARD=True)`` by
         default. Its lengthscales in the base model define the metric W.
-    :param weighting: mixture rule: ``"local_precision"`` (the default) or one of
+    :param weighting: mixture rule: ``"local_precision"`` or one of
         :data:`solar_gp.local.mixture.WEIGHTING_RULES`. ``"local_precision"`` is ``"precision"``
-        (``w_k / V_k``) with proximity measured in units of the model-generation distance:
-        ``p_k ∝ w_k^g / V_k``, ``g = c / (-log w_gen)`` (``c = LOCAL_PRECISION_SHARPNESS``), that is
-        ``exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from centre k, where a pair
-        at ``d_gen`` from every centre opens a model. At a high w_gen every ``w_k`` is close to 1 and
-        plain ``"precision"`` blends in confident models trained elsewhere; ``"nearest"`` (the largest
-        ``w_k`` alone) ignores how well the nearest model is trained. On the Table I cases and three
-        larger paths at w_gen 0.98, ``"local_precision"`` was 2-4 times better than ``"precision"`` in
-        every case and better than or level with ``"nearest"``; on the growing sine (w_gen 0.5) it was
-        better than both on three seeds of three (README "Measured choices"). The paper's eq. (17)
-        (``"paper"``, ``w_k exp(-V_k)``) barely separates a good model from a bad one when variances
-        are small: on the Table I cases it was 1.7 to 230 times worse than ``"precision"``.
+        (``w_k / V_k``) with proximity in units of the generation distance ``d_gen``:
+        ``p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from centre k, that is
+        ``w_k^g / V_k`` with ``g = c / (-log w_gen)``, ``c = LOCAL_PRECISION_SHARPNESS``.
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
         would open a model goes to the nearest one (``on_cap="nearest"``), or is left out of every local
@@ -74,21 +77,28 @@ class SolarGP:
         code's behaviour, which it did silently); the base model learns it either way.
     :param on_cap: ``"nearest"`` or ``"drop"``, see ``max_models``.
     :param base_inducing: inducing inputs of the base model; ``num_inducing`` by default.
-    :param new_model_seeding: the two readings of §III-3 "seed it with the current base model".
-        ``"posterior"`` (default, the authors' code): the new model takes the base model's posterior as
-        its streaming prior, and its hyperparameters; its inducing inputs are its first pairs, filled up
-        to M with the base model's nearest inducing inputs;
-        ``"hyperparameters"``: it takes only the base model's kernel and noise and starts a first-batch
-        bound on its own few pairs. On the Table I cases the posterior reading gave the better first
-        pass in all six (circle 9.6 against 17.8 mm), a frozen pass better in three and worse in three
-        (all under 0.5 mm), and no failure like the 38 mm frozen pass of hyperparameter-only seeding on
-        one star seed (README, "Measured choices").
+    :param new_model_seeding: how a new local model starts (§III-3 "seed it with the current base
+        model"); it always takes the base model's kernel and noise hyperparameters, and its inducing
+        inputs are its first pairs, filled up to M with base inducing inputs nearest to them.
+        ``"posterior"`` (the authors' code): its streaming prior is the base model's whole posterior;
+        ``"restricted"``: the exact marginal of the base posterior on the base inducing inputs within
+        ``d_gen`` of its pairs (the M nearest if there are none), see
+        :meth:`~solar_gp.gp.StreamingPrior.marginal`; ``"hyperparameters"``: no prior, a first-batch
+        bound on its own pairs.
     :param inducing_refresh: fraction of an updated model's inducing inputs replaced by new pairs
         before optimisation ("incorporating new data as part of the initial support points can help
         bias towards newer data", §III-3); 0 keeps the previous inducing inputs (the paper's "typically").
         A model with fewer than M inducing inputs always grows towards M from its new pairs.
+    :param inducing_region: keep each local model's inducing inputs in its region: the box around the
+        pairs it has received widened by the generation distance (see :mod:`solar_gp.local.inducing`),
+        bounded there while optimised, and fill a new model's inducing inputs only from that box.
+    :param scale_outputs: learn ``Y / s``, ``s`` the root mean square of the initial outputs, and
+        predict in the units of ``Y``: the fit is then the same at any output scale.
+    :param base_fallback: also weigh the base model in the mixture, as an expert whose proximity is
+        ``w_gen`` at every query (the proximity of a pair that just opens a model).
     :param max_iters: optimiser iterations for each model at each update.
-    :param noise_variance: initial Gaussian noise variance of the first model.
+    :param noise_variance: initial Gaussian noise variance of the first model (of ``Y / s`` under
+        ``scale_outputs``).
     :param seed: seed of the random choices of inducing inputs.
     """
 
@@ -105,6 +115,9 @@ class SolarGP:
         base_inducing: int | None = None,
         new_model_seeding: str = "posterior",
         inducing_refresh: float = 0.0,
+        inducing_region: bool = False,
+        scale_outputs: bool = False,
+        base_fallback: bool = False,
         max_iters: int = 200,
         noise_variance: float = 1e-2,
         seed: int | None = None,
@@ -127,6 +140,13 @@ class SolarGP:
             raise ValueError(f"new_model_seeding must be one of {SEEDING_RULES}, got {new_model_seeding!r}")
         if not 0.0 <= inducing_refresh <= 1.0:
             raise ValueError(f"inducing_refresh must be in [0, 1], got {inducing_refresh!r}")
+        for name, flag in (
+            ("inducing_region", inducing_region),
+            ("scale_outputs", scale_outputs),
+            ("base_fallback", base_fallback),
+        ):
+            if not isinstance(flag, bool | np.bool_):
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
         as_count(max_iters, "max_iters", minimum=0)
         if not noise_variance > 0:
             raise ValueError(f"noise_variance must be positive, got {noise_variance!r}")
@@ -142,6 +162,9 @@ class SolarGP:
         self.on_cap = on_cap
         self.new_model_seeding = new_model_seeding
         self.inducing_refresh = float(inducing_refresh)
+        self.inducing_region = bool(inducing_region)
+        self.scale_outputs = bool(scale_outputs)
+        self.base_fallback = bool(base_fallback)
         self.max_iters = int(max_iters)
         self.noise_variance = float(noise_variance)
         self.seed = seed
@@ -162,10 +185,19 @@ class SolarGP:
         kernel = self.kernel.copy() if self.kernel is not None else GPy.kern.RBF(X.shape[1], ARD=True)
         if kernel.input_dim != X.shape[1]:
             raise ValueError(f"kernel has input_dim {kernel.input_dim} but X has {X.shape[1]} columns")
+        output_scale = _root_mean_square(Y) if self.scale_outputs else 1.0
+        Y = Y / output_scale
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
         rng = np.random.default_rng(self.seed)
         first = self._optimized(
-            OSGPR(X, Y, kernel, _subset(X, self.num_inducing, rng), likelihood=likelihood, name="local_0")
+            OSGPR(
+                X,
+                Y,
+                kernel,
+                initial_inducing_inputs(X, self.num_inducing, rng),
+                likelihood=likelihood,
+                name="local_0",
+            )
         )
         base = (
             first.copy()
@@ -175,14 +207,21 @@ class SolarGP:
                     X,
                     Y,
                     first.kern.copy(),
-                    _subset(X, self.base_inducing, rng),
+                    initial_inducing_inputs(X, self.base_inducing, rng),
                     likelihood=first.likelihood.copy(),
                 )
             )
         )
         base.name = "base"
-        partition = Partition(centers=X.mean(axis=0, keepdims=True), counts=[X.shape[0]])
-        self._state = _State(base=base, local=(first,), partition=partition, num_dropped=0, rng=rng)
+        self._state = _State(
+            base=base,
+            local=(first,),
+            partition=Partition(centers=X.mean(axis=0, keepdims=True), counts=[X.shape[0]]),
+            extents=np.stack([X.min(axis=0), X.max(axis=0)])[None],
+            output_scale=output_scale,
+            num_dropped=0,
+            rng=rng,
+        )
         logger.info(
             "initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing, self.base_inducing
         )
@@ -203,6 +242,7 @@ class SolarGP:
         X = as_matrix(X, "X", columns=self.input_dim)
         Y = as_matrix(Y, "Y", columns=self.output_dim)
         matching_rows(X, Y)
+        Y = Y / state.output_scale
         rng = copy.deepcopy(state.rng)
         base = self._optimized(
             state.base.update(
@@ -213,24 +253,37 @@ class SolarGP:
                 ),
             )
         )
+        W = _metric(base.kern)
         labels, partition = state.partition.assign(
-            X, _metric(base.kern), self.w_gen, max_models=self.max_models, on_cap=self.on_cap
+            X, W, self.w_gen, max_models=self.max_models, on_cap=self.on_cap
         )
         local = list(state.local)
+        extents = np.concatenate(
+            [state.extents, np.zeros((partition.num_models - len(local), *state.extents.shape[1:]))]
+        )
         for k in np.unique(labels[labels >= 0]):
             Xk, Yk = X[labels == k], Y[labels == k]
-            if k < len(state.local):
-                local[k] = self._optimized(
-                    local[k].update(
-                        Xk,
-                        Yk,
-                        Z=next_inducing_inputs(
-                            local[k].Z.values, Xk, self.num_inducing, self.inducing_refresh, rng
-                        ),
-                    )
-                )
+            is_new = k >= len(state.local)
+            extents[k] = _grown_extent(None if is_new else extents[k], Xk)
+            region = self._region(extents[k], W)
+            if is_new:
+                model = self._new_local(base, W, Xk, Yk, region, rng)
+                model.name = f"local_{k}"
             else:
-                local.append(self._new_local(base, Xk, Yk, k, rng))
+                model = local[k].update(
+                    Xk,
+                    Yk,
+                    Z=next_inducing_inputs(
+                        local[k].Z.values, Xk, self.num_inducing, self.inducing_refresh, rng
+                    ),
+                )
+            if region is not None:
+                bound_inducing_inputs(model, *region)
+            model = self._optimized(model)
+            if is_new:
+                local.append(model)
+            else:
+                local[k] = model
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
@@ -238,22 +291,44 @@ class SolarGP:
             base=base,
             local=tuple(local),
             partition=partition,
+            extents=extents,
+            output_scale=state.output_scale,
             num_dropped=state.num_dropped + int(np.sum(labels < 0)),
             rng=rng,
         )
 
-    def _new_local(self, base: OSGPR, X, Y, k: int, rng: np.random.Generator) -> OSGPR:
-        """A new local model k for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3)."""
-        Z = _subset(X, self.num_inducing, rng)
-        if self.new_model_seeding == "posterior":
-            closest = np.argsort(np.sum((base.Z.values - X.mean(axis=0)) ** 2, axis=1))
-            model = base.update(
-                X, Y, Z=np.vstack([Z, base.Z.values[closest[: self.num_inducing - Z.shape[0]]]])
-            )
-        else:
-            model = OSGPR(X, Y, base.kern.copy(), Z, likelihood=base.likelihood.copy())
-        model.name = f"local_{k}"
-        return self._optimized(model)
+    def _new_local(
+        self, base: OSGPR, W: np.ndarray, X, Y, region: tuple[np.ndarray, np.ndarray] | None, rng
+    ) -> OSGPR:
+        """A new local model for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3).
+
+        Its inducing inputs are up to M of its pairs, then (when seeded with a prior) base inducing
+        inputs nearest to the pairs' mean, those of the prior only under ``"restricted"`` and those in
+        the model's ``region`` only (a box ``(low, high)``) when one is given.
+        """
+        Z = initial_inducing_inputs(X, self.num_inducing, rng)
+        if self.new_model_seeding == "hyperparameters":
+            return OSGPR(X, Y, base.kern.copy(), Z, likelihood=base.likelihood.copy())
+        Zb = base.Z.values
+        candidates = np.argsort(np.sum((Zb - X.mean(axis=0)) ** 2, axis=1))
+        prior = base.streaming_prior()
+        if self.new_model_seeding == "restricted":
+            near = within_generation_distance(Zb[candidates], X, W, self.w_gen)
+            kept = candidates[near] if np.any(near) else candidates[: self.num_inducing]
+            prior = prior.marginal(kept)
+            candidates = kept
+        if region is not None:
+            candidates = candidates[
+                np.all((Zb[candidates] >= region[0]) & (Zb[candidates] <= region[1]), axis=1)
+            ]
+        Z = np.vstack([Z, Zb[candidates[: self.num_inducing - Z.shape[0]]]])
+        return OSGPR(X, Y, base.kern.copy(), Z, prior=prior, likelihood=base.likelihood.copy())
+
+    def _region(self, extent: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box ``(low, high)`` a local model's inducing inputs stay in, or None (``inducing_region``)."""
+        if not self.inducing_region or not 0.0 < self.w_gen < 1.0:
+            return None
+        return region_box(extent, generation_radius(W, self.w_gen))
 
     def _optimized(self, model: OSGPR) -> OSGPR:
         train(model, self.max_iters)
@@ -269,33 +344,57 @@ class SolarGP:
         """
         state = self._require_state()
         X = as_matrix(X, "X", columns=self.input_dim)
-        rule, metric = self._mixture_rule()
+        rule, gain = self._mixture_rule()
         return mixture_predict(
-            state.local, state.partition.centers, metric, X, weighting=rule, top_k=self.top_k
+            state.local,
+            state.partition.centers,
+            gain * self.W,
+            X,
+            weighting=rule,
+            top_k=self.top_k,
+            output_scale=state.output_scale,
+            **self._fallback(state),
         )
 
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
         state = self._require_state()
-        rule, metric = self._mixture_rule()
+        rule, gain = self._mixture_rule()
         return PredictorSnapshot.from_models(
-            state.local, state.partition.centers, metric, weighting=rule, top_k=self.top_k
+            state.local,
+            state.partition.centers,
+            gain * self.W,
+            weighting=rule,
+            top_k=self.top_k,
+            output_scale=state.output_scale,
+            **self._fallback(state),
         )
 
-    def _mixture_rule(self) -> tuple[str, np.ndarray]:
-        """The rule of :mod:`~solar_gp.local.mixture` and the metric [d] the mixture weighs with.
+    def _fallback(self, state: _State) -> dict:
+        """The keyword arguments that add the base model to the mixture under ``base_fallback``.
+
+        Its log proximity is that of a point at the generation distance under the mixture's metric
+        ``gain W``: ``gain log w_gen`` (``-c`` under ``"local_precision"``).
+        """
+        if not self.base_fallback or self.w_gen <= 0.0:
+            return {}
+        _, gain = self._mixture_rule()
+        return {"fallback": state.base, "fallback_log_proximity": gain * np.log(self.w_gen)}
+
+    def _mixture_rule(self) -> tuple[str, float]:
+        """The rule of :mod:`~solar_gp.local.mixture` and the gain: the mixture weighs with ``gain W``.
 
         ``"local_precision"`` is ``"precision"`` under the metric ``g W``: ``w_k^g`` is the proximity
         of eq. (11) under ``g W``. Its limits: at w_gen 1 (``g`` infinite) the nearest model alone; at
         w_gen 0 no second model ever opens, and plain precision weighting is as good as any.
         """
         if self.weighting != "local_precision":
-            return self.weighting, self.W
+            return self.weighting, 1.0
         if self.w_gen >= 1.0:
-            return "nearest", self.W
+            return "nearest", 1.0
         if self.w_gen <= 0.0:
-            return "precision", self.W
-        return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(self.w_gen) * self.W
+            return "precision", 1.0
+        return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(self.w_gen)
 
     # ------------------------------------------------------------------ state
 
@@ -355,9 +454,18 @@ class SolarGP:
         return self._require_state().base.output_dim
 
 
-def _subset(X: np.ndarray, M: int, rng: np.random.Generator) -> np.ndarray:
-    """min(M, N) distinct rows of X, chosen at random: initial inducing inputs."""
-    return X[rng.choice(X.shape[0], min(M, X.shape[0]), replace=False)].copy()
+def _root_mean_square(Y: np.ndarray) -> float:
+    """The root mean square of all entries of Y, or 1 for all-zero outputs: the scale of ``scale_outputs``."""
+    scale = float(np.sqrt(np.mean(Y * Y)))
+    return scale if scale > 0.0 else 1.0
+
+
+def _grown_extent(extent: np.ndarray | None, X: np.ndarray) -> np.ndarray:
+    """[2, d] the smallest and largest input of a model's pairs once X [N, d] joins them (None: no pairs)."""
+    low, high = X.min(axis=0), X.max(axis=0)
+    if extent is not None:
+        low, high = np.minimum(extent[0], low), np.maximum(extent[1], high)
+    return np.stack([low, high])
 
 
 def _metric(kern) -> np.ndarray:
