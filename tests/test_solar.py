@@ -232,6 +232,12 @@ def test_scaled_outputs_give_the_same_fit_at_any_output_scale(factor):
     np.testing.assert_allclose(scaled_var, factor**2 * var, rtol=1e-12)
     for ours, theirs in zip(scaled.snapshot().predict(Xs), (scaled_mean, scaled_var)):
         np.testing.assert_allclose(ours, theirs, rtol=1e-9)
+    base_mean, base_var = unit.predict_base(Xs)
+    np.testing.assert_allclose(
+        scaled.predict_base(Xs)[0], factor * base_mean, rtol=1e-12, atol=1e-12 * factor
+    )
+    np.testing.assert_allclose(scaled.predict_base(Xs)[1], factor**2 * base_var, rtol=1e-12)
+    assert scaled.output_scale == factor * unit.output_scale
 
 
 def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():

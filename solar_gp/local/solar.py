@@ -39,6 +39,9 @@ SEEDING_RULES = ("hyperparameters", "posterior", "restricted")
 SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
 """The mixture rules of :mod:`solar_gp.local.mixture`, and ``"local_precision"``, which depends on w_gen."""
 
+BASE_INDUCING_FACTOR = 1
+"""The base model's inducing inputs per local model's, by default (see docs/choices.md)."""
+
 LOCAL_PRECISION_SHARPNESS = 4.0
 """``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see :class:`SolarGP`)."""
 
@@ -76,7 +79,8 @@ class SolarGP:
         model with a logged warning and counted in :attr:`num_dropped` (``on_cap="drop"``, the published
         code's behaviour, which it did silently); the base model learns it either way.
     :param on_cap: ``"nearest"`` or ``"drop"``, see ``max_models``.
-    :param base_inducing: inducing inputs of the base model; ``num_inducing`` by default.
+    :param base_inducing: inducing inputs of the base model; ``BASE_INDUCING_FACTOR * num_inducing`` by
+        default.
     :param new_model_seeding: how a new local model starts (§III-3 "seed it with the current base
         model"); it always takes the base model's kernel and noise hyperparameters, and its inducing
         inputs are its first pairs, filled up to M with base inducing inputs nearest to them.
@@ -123,7 +127,9 @@ class SolarGP:
         seed: int | None = None,
     ):
         as_count(num_inducing, "num_inducing")
-        as_count(base_inducing if base_inducing is not None else num_inducing, "base_inducing")
+        if base_inducing is None:
+            base_inducing = BASE_INDUCING_FACTOR * as_count(num_inducing, "num_inducing")
+        as_count(base_inducing, "base_inducing")
         if not 0.0 <= w_gen <= 1.0:
             raise ValueError(f"w_gen must be in [0, 1], got {w_gen!r}")
         if weighting == "local_precision":
@@ -153,7 +159,7 @@ class SolarGP:
         if kernel is not None:
             _metric(kernel)
         self.num_inducing = int(num_inducing)
-        self.base_inducing = int(base_inducing if base_inducing is not None else num_inducing)
+        self.base_inducing = int(base_inducing)
         self.w_gen = float(w_gen)
         self.kernel = kernel
         self.weighting = weighting
@@ -360,6 +366,17 @@ class SolarGP:
             **self._fallback(state),
         )
 
+    def predict_base(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """The base model's prediction alone, in the units of Y (its own ``predict`` gives ``Y / s``).
+
+        :param X: [N, d] queries.
+        :returns: ``(mean, var)``, each [N, R]; ``var`` includes the noise variance.
+        """
+        state = self._require_state()
+        X = as_matrix(X, "X", columns=self.input_dim)
+        mean, var = state.base.predict(X)
+        return state.output_scale * mean, state.output_scale**2 * np.broadcast_to(var, mean.shape)
+
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
         state = self._require_state()
@@ -414,12 +431,12 @@ class SolarGP:
 
     @property
     def base_model(self) -> OSGPR:
-        """The base model: one streaming sparse GP over all pairs, the source of W."""
+        """The base model: one streaming sparse GP over all pairs (of ``Y / s``), the source of W."""
         return self._require_state().base
 
     @property
     def local_models(self) -> tuple[OSGPR, ...]:
-        """The K local models."""
+        """The K local models (of ``Y / s``, see ``scale_outputs``)."""
         return self._require_state().local
 
     @property
@@ -436,6 +453,11 @@ class SolarGP:
     def pair_counts(self) -> np.ndarray:
         """[K] the number of pairs each local model has received."""
         return self._require_state().partition.counts
+
+    @property
+    def output_scale(self) -> float:
+        """``s``: the models learn ``Y / s`` (1 unless ``scale_outputs``)."""
+        return self._require_state().output_scale
 
     @property
     def num_dropped(self) -> int:
