@@ -96,7 +96,7 @@ def test_metric_follows_the_base_models_lengthscales():
 
 def test_w_gen_zero_equals_one_osgpr_chain():
     M, seed = 10, 3
-    solar = SolarGP(num_inducing=M, w_gen=0.0, max_iters=MAX_ITERS, seed=seed)
+    solar = SolarGP(num_inducing=M, w_gen=0.0, scale_outputs=False, max_iters=MAX_ITERS, seed=seed)
     batches = [sine_batch(i * 1.0, (i + 1) * 1.5, n=20, seed=i) for i in range(4)]
     solar.initialize(*batches[0])
     X0 = batches[0][0]
@@ -241,7 +241,12 @@ def test_scaled_outputs_give_the_same_fit_at_any_output_scale(factor):
 
 
 def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():
-    solar = grown(SolarGP(num_inducing=6, w_gen=0.8, base_fallback=True, max_iters=MAX_ITERS, seed=0), 5)
+    solar = grown(
+        SolarGP(
+            num_inducing=6, w_gen=0.8, base_fallback=True, scale_outputs=False, max_iters=MAX_ITERS, seed=0
+        ),
+        5,
+    )
     assert solar.num_models >= 3
     Xs = np.linspace(-0.5, 6.5, 11)[:, None]
     d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K]
@@ -305,7 +310,16 @@ def test_snapshot_equals_predict(weighting, top_k):
 def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_distance():
     """p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k, checked against the mixture computed by hand."""
     solar = grown(
-        SolarGP(num_inducing=6, w_gen=0.8, weighting="local_precision", max_iters=MAX_ITERS, seed=0), 5
+        SolarGP(
+            num_inducing=6,
+            w_gen=0.8,
+            weighting="local_precision",
+            base_fallback=False,
+            scale_outputs=False,
+            max_iters=MAX_ITERS,
+            seed=0,
+        ),
+        5,
     )
     assert solar.num_models >= 3
     Xs = np.linspace(-0.5, 4.5, 9)[:, None]

@@ -1,0 +1,80 @@
+"""Screen candidate SolarGP defaults on the scenario suite: SOLAR-GP runs only, then a table of all labels.
+
+    python scripts/screen_candidates.py LABEL [--set KEY=VALUE ...] [--base-factor F] [--names ...]
+        [--seeds 0 1 2] [--jobs 2] [--out results/scenarios]
+    python scripts/screen_candidates.py --table LABEL [LABEL ...] [--out results/scenarios]
+
+The runs are the suite's own SOLAR-GP runs (``solar-gp bench scenarios --set ... --label LABEL``
+stores the same records), without the second round that trains one streaming SGP of SOLAR-GP's total
+inducing count, which costs more than everything else together. ``--base-factor F`` sets each
+scenario's ``base_inducing`` to F times its M. ``--table`` prints, per scenario, each label's
+SOLAR-GP error as mean (min-max) over seeds beside the stored SSGP (M) and SGPR refit; teleoperation
+scenarios in mm (frozen pass), streams in the units of the outputs (test RMSE). See docs/choices.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from solar_gp.experiment.scenarios import SGPR, SOLAR, SSGP, ScenarioRun, load_scenarios
+from solar_gp.experiment.sweep import execute_all, load_records
+
+
+def run(label, settings, base_factor, names, seeds, jobs, out):
+    runs = []
+    for scenario in load_scenarios(names):
+        options = dict(settings)
+        if base_factor is not None:
+            options["base_inducing"] = round(base_factor * scenario.num_inducing)
+        runs += [ScenarioRun(scenario, "solar", seed, options, label) for seed in seeds]
+    execute_all(runs, Path(out), n_jobs=jobs)
+
+
+def table(labels, out):
+    errors = collections.defaultdict(lambda: collections.defaultdict(dict))  # case -> column -> seed
+    kinds = {}
+    for record in load_records(Path(out)):
+        kinds[record["case"]] = record["kind"]
+        for method, figures in record["methods"].items():
+            column = record["model"] if method == SOLAR else method
+            if column in labels or method in (SSGP, SGPR):
+                errors[record["case"]][column][record["seed"]] = figures["rmse"]
+    columns = [*labels, SSGP, SGPR]
+    print("| scenario | " + " | ".join(columns) + " |")
+    print("|---" * (len(columns) + 1) + "|")
+    for case in sorted(errors):
+        unit = 1e3 if kinds[case] == "teleop" else 1.0
+        cells = []
+        for column in columns:
+            by_seed = errors[case].get(column, {})
+            x = unit * np.array([by_seed[s] for s in sorted(by_seed)])
+            cells.append(f"{x.mean():.3g} ({x.min():.3g}-{x.max():.3g})" if x.size else "-")
+        print(f"| {case} | " + " | ".join(cells) + " |")
+
+
+def main():
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("labels", nargs="+")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--base-factor", type=float, default=None)
+    parser.add_argument("--names", nargs="*", default=None)
+    parser.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", default="results/scenarios")
+    parser.add_argument("--table", action="store_true", help="print the table of LABELs only")
+    args = parser.parse_args()
+    if not args.table:
+        settings = {k: yaml.safe_load(v) for k, v in (pair.split("=", 1) for pair in args.set)}
+        run(args.labels[0], settings, args.base_factor, args.names, args.seeds, args.jobs, args.out)
+    table(args.labels, args.out)
+
+
+if __name__ == "__main__":
+    main()
