@@ -59,12 +59,7 @@ class ModelConfig:
 
     kind: str = "solar"
     params: dict[str, Any] = field(
-        default_factory=lambda: {
-            "num_inducing": 25,
-            "w_gen": 0.98,
-            "weighting": "local_precision",
-            "max_iters": 10,
-        }
+        default_factory=lambda: {"num_inducing": 25}
     )  # as configs/table1/pentagon.yaml
     label: str | None = None
     seeds: tuple[int, ...] | None = None  # None: the case's seeds
