@@ -354,17 +354,8 @@ class SolarGP:
         """
         state = self._require_state()
         X = as_matrix(X, "X", columns=self.input_dim)
-        rule, gain = self._mixture_rule()
-        return mixture_predict(
-            state.local,
-            state.partition.centers,
-            gain * self.W,
-            X,
-            weighting=rule,
-            top_k=self.top_k,
-            output_scale=state.output_scale,
-            **self._fallback(state),
-        )
+        models, centers, metric = self._mixture_models(state)
+        return mixture_predict(models, centers, metric, X, **self._mixture_options(state))
 
     def predict_base(self, X) -> tuple[np.ndarray, np.ndarray]:
         """The base model's prediction alone, in the units of Y (its own ``predict`` gives ``Y / s``).
@@ -380,27 +371,25 @@ class SolarGP:
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
         state = self._require_state()
-        rule, gain = self._mixture_rule()
-        return PredictorSnapshot.from_models(
-            state.local,
-            state.partition.centers,
-            gain * self.W,
-            weighting=rule,
-            top_k=self.top_k,
-            output_scale=state.output_scale,
-            **self._fallback(state),
-        )
+        return PredictorSnapshot.from_models(*self._mixture_models(state), **self._mixture_options(state))
 
-    def _fallback(self, state: _State) -> dict:
-        """The keyword arguments that add the base model to the mixture under ``base_fallback``.
-
-        Its log proximity is that of a point at the generation distance under the mixture's metric
-        ``gain W``: ``gain log w_gen`` (``-c`` under ``"local_precision"``).
-        """
-        if not self.base_fallback or self.w_gen <= 0.0:
-            return {}
+    def _mixture_models(self, state: _State) -> tuple[tuple[OSGPR, ...], np.ndarray, np.ndarray]:
+        """The local models, their centres and the metric ``gain W`` the mixture weighs them with."""
         _, gain = self._mixture_rule()
-        return {"fallback": state.base, "fallback_log_proximity": gain * np.log(self.w_gen)}
+        return state.local, state.partition.centers, gain * self.W
+
+    def _mixture_options(self, state: _State) -> dict:
+        """The keyword arguments of the mixture: rule, ``top_k``, output scale, and the fallback expert.
+
+        Under ``base_fallback`` the base model's log proximity is that of a point at the generation
+        distance under the mixture's metric ``gain W``: ``gain log w_gen`` (``-c`` under
+        ``"local_precision"``).
+        """
+        rule, gain = self._mixture_rule()
+        options = {"weighting": rule, "top_k": self.top_k, "output_scale": state.output_scale}
+        if self.base_fallback and self.w_gen > 0.0:
+            options.update(fallback=state.base, fallback_log_proximity=gain * np.log(self.w_gen))
+        return options
 
     def _mixture_rule(self) -> tuple[str, float]:
         """The rule of :mod:`~solar_gp.local.mixture` and the gain: the mixture weighs with ``gain W``.
