@@ -584,6 +584,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         kernels=kernels,
         weighting=_decode_value(_field(meta, "_weighting", dict), reader),
         top_k=_decode_value(_field(meta, "_top_k", dict), reader),
+        fallback_log_proximity=_decode_value(_field(meta, "_fallback_log_proximity", dict), reader),
     )
 
 

@@ -10,6 +10,7 @@ import pytest
 from solar_gp import OSGPR, SolarGP
 from solar_gp.gp.training import train
 from solar_gp.local import solar as solar_module
+from solar_gp.local.inducing import generation_radius, within_generation_distance
 
 MAX_ITERS = 30
 
@@ -95,7 +96,7 @@ def test_metric_follows_the_base_models_lengthscales():
 
 def test_w_gen_zero_equals_one_osgpr_chain():
     M, seed = 10, 3
-    solar = SolarGP(num_inducing=M, w_gen=0.0, max_iters=MAX_ITERS, seed=seed)
+    solar = SolarGP(num_inducing=M, w_gen=0.0, scale_outputs=False, max_iters=MAX_ITERS, seed=seed)
     batches = [sine_batch(i * 1.0, (i + 1) * 1.5, n=20, seed=i) for i in range(4)]
     solar.initialize(*batches[0])
     X0 = batches[0][0]
@@ -144,15 +145,15 @@ def test_new_local_models_grow_their_inducing_inputs_to_m():
     assert solar.local_models[1].Z.shape[0] == 6
 
 
-@pytest.mark.parametrize("seeding", ["hyperparameters", "posterior"])
-def test_both_seeding_rules_open_working_models(seeding):
+@pytest.mark.parametrize("seeding", ["hyperparameters", "posterior", "restricted"])
+def test_every_seeding_rule_opens_working_models(seeding):
     solar = grown(
         SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0),
         num_batches=4,
         width=1.5,
     )
     new = solar.local_models[-1]
-    assert (new.prior is not None) == (seeding == "posterior")
+    assert (new.prior is not None) == (seeding != "hyperparameters")
     assert new.Z.shape[0] == 8
     Xs = np.linspace(4.5, 6.0, 20)[:, None]
     assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
@@ -165,6 +166,102 @@ def test_inducing_refresh_mixes_in_new_pairs():
     solar.update(X1, Y1)
     Z = solar.local_models[0].Z.values
     assert np.sum(Z >= 5.0) == 5
+
+
+def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_near_the_new_pairs(
+    monkeypatch,
+):
+    seen = {}
+    original = solar_module.SolarGP._new_local
+
+    def recording(self, base, W, X, Y, region, rng):
+        seen.update(prior=base.streaming_prior(), W=W, X=X)
+        return original(self, base, W, X, Y, region, rng)
+
+    monkeypatch.setattr(solar_module.SolarGP, "_new_local", recording)
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding="restricted", max_iters=MAX_ITERS, seed=0),
+        num_batches=4,
+        width=1.5,
+    )
+    new, base_prior = solar.local_models[-1], seen["prior"]
+    near = within_generation_distance(base_prior.Z, seen["X"], seen["W"], solar.w_gen)
+    assert 0 < near.sum() < base_prior.num_inducing
+    np.testing.assert_array_equal(np.sort(new.prior.Z, axis=0), np.sort(base_prior.Z[near], axis=0))
+    kept = [int(np.flatnonzero(np.all(base_prior.Z == z, axis=1))[0]) for z in new.prior.Z]
+    m, S = base_prior.mean_and_covariance()
+    m_s, S_s = new.prior.mean_and_covariance()
+    np.testing.assert_allclose(m_s, m[kept], atol=1e-9)
+    np.testing.assert_allclose(S_s, S[np.ix_(kept, kept)], atol=1e-9)
+    Xs = np.linspace(4.5, 6.0, 20)[:, None]
+    assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
+
+
+def test_inducing_region_keeps_local_inducing_inputs_in_the_box_around_their_pairs():
+    solar = grown(
+        SolarGP(num_inducing=8, w_gen=0.5, inducing_region=True, max_iters=MAX_ITERS, seed=0),
+        num_batches=6,
+        width=1.5,
+    )
+    assert solar.num_models >= 3
+    rho = generation_radius(solar.W, solar.w_gen)
+    for k, model in enumerate(solar.local_models[1:], start=1):
+        low, high = solar._state.extents[k]
+        assert np.all(high + rho - (low - rho) < 9.0)  # a region, narrower than the domain [0, 9)
+        assert np.all(model.Z.values >= low - rho - 1e-12) and np.all(model.Z.values <= high + rho + 1e-12)
+
+
+@pytest.mark.parametrize("factor", [2.0**-7, 2.0**13])
+def test_scaled_outputs_give_the_same_fit_at_any_output_scale(factor):
+    """Multiplying Y by a power of two (exact in floating point) multiplies the mean and std by it."""
+    options = {"num_inducing": 6, "w_gen": 0.6, "scale_outputs": True, "max_iters": MAX_ITERS, "seed": 0}
+    unit = SolarGP(**options)
+    scaled = SolarGP(**options)
+    unit.initialize(*sine_batch(0.0, 1.0, seed=0))
+    X0, Y0 = sine_batch(0.0, 1.0, seed=0)
+    scaled.initialize(X0, factor * Y0)
+    for i in range(1, 4):
+        X, Y = sine_batch(i * 1.0, (i + 1) * 1.0, seed=i)
+        unit.update(X, Y)
+        scaled.update(X, factor * Y)
+    assert unit.num_models == scaled.num_models >= 2
+    Xs = np.linspace(-0.5, 4.5, 30)[:, None]
+    mean, var = unit.predict(Xs)
+    scaled_mean, scaled_var = scaled.predict(Xs)
+    np.testing.assert_allclose(scaled_mean, factor * mean, rtol=1e-12, atol=1e-12 * factor)
+    np.testing.assert_allclose(scaled_var, factor**2 * var, rtol=1e-12)
+    for ours, theirs in zip(scaled.snapshot().predict(Xs), (scaled_mean, scaled_var)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-9)
+    base_mean, base_var = unit.predict_base(Xs)
+    np.testing.assert_allclose(
+        scaled.predict_base(Xs)[0], factor * base_mean, rtol=1e-12, atol=1e-12 * factor
+    )
+    np.testing.assert_allclose(scaled.predict_base(Xs)[1], factor**2 * base_var, rtol=1e-12)
+    assert scaled.output_scale == factor * unit.output_scale
+
+
+def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():
+    solar = grown(
+        SolarGP(
+            num_inducing=6, w_gen=0.8, base_fallback=True, scale_outputs=False, max_iters=MAX_ITERS, seed=0
+        ),
+        5,
+    )
+    assert solar.num_models >= 3
+    Xs = np.linspace(-0.5, 6.5, 11)[:, None]
+    d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K]
+    d2_gen = -2.0 * np.log(solar.w_gen)
+    experts = [*solar.local_models, solar.base_model]
+    predictions = [model.predict(Xs) for model in experts]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K + 1]
+    c = solar_module.LOCAL_PRECISION_SHARPNESS
+    p = np.hstack([np.exp(-c * d2 / d2_gen), np.full((len(Xs), 1), np.exp(-c))]) / V
+    p /= p.sum(axis=1, keepdims=True)
+    expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
+    np.testing.assert_allclose(solar.predict(Xs)[0], expected, rtol=1e-9, atol=1e-12)
+    assert p[-1, -1] > 0.5  # beyond the last model's pairs the base model carries the prediction
+    for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
 # ---------------------------------------------------------------- the cap
@@ -213,7 +310,16 @@ def test_snapshot_equals_predict(weighting, top_k):
 def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_distance():
     """p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k, checked against the mixture computed by hand."""
     solar = grown(
-        SolarGP(num_inducing=6, w_gen=0.8, weighting="local_precision", max_iters=MAX_ITERS, seed=0), 5
+        SolarGP(
+            num_inducing=6,
+            w_gen=0.8,
+            weighting="local_precision",
+            base_fallback=False,
+            scale_outputs=False,
+            max_iters=MAX_ITERS,
+            seed=0,
+        ),
+        5,
     )
     assert solar.num_models >= 3
     Xs = np.linspace(-0.5, 4.5, 9)[:, None]
@@ -264,6 +370,9 @@ def test_predict_shapes_and_positive_variance():
         ({"max_iters": -1}, "max_iters"),
         ({"w_gen": "0.5"}, r"w_gen must be a number \(float\), got '0.5'"),
         ({"inducing_refresh": None}, "inducing_refresh must be a number"),
+        ({"inducing_region": "yes"}, "inducing_region"),
+        ({"scale_outputs": 1}, "scale_outputs"),
+        ({"base_fallback": None}, "base_fallback"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):
@@ -338,12 +447,13 @@ def test_bad_initialize_input():
 def test_repr_shows_the_settings_and_what_was_learned():
     solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=5, seed=0)
     assert repr(solar) == (
-        "SolarGP(num_inducing=6, w_gen=0.5, weighting='local_precision', new_model_seeding='posterior', "
+        "SolarGP(num_inducing=6, w_gen=0.5, weighting='local_precision', new_model_seeding='restricted', "
         "max_iters=5; not initialised)"
     )
     X, Y = sine_batch(0.0, 1.0)
     solar.initialize(X, Y)
     assert repr(solar).endswith(f"; 1 local model(s) of [{X.shape[0]}] pairs, d=1, R={Y.shape[1]})")
     assert repr(solar.snapshot()) == (
-        f"PredictorSnapshot(K=1 models, M=[6], d=1, R={Y.shape[1]}, weighting='precision', numpy_only=True)"
+        f"PredictorSnapshot(K=1 models + a fallback expert, M=[6, 6], d=1, R={Y.shape[1]}, "
+        "weighting='precision', numpy_only=True)"
     )

@@ -97,7 +97,8 @@ def predict_latency(
     """
     rng = np.random.default_rng(seed)
     models, centers, W = _random_sparse_gps(rng, num_models, num_inducing, input_dim, num_outputs)
-    weighting, W = mixture_rule(weighting, W, w_gen)
+    weighting, gain = mixture_rule(weighting, w_gen)
+    W = gain * W
     snapshot = PredictorSnapshot.from_models(models, centers, W, weighting=weighting)
     pool = [centers[rng.integers(num_models)] + rng.normal(size=(1, input_dim)) for _ in range(256)]
     batches = [rng.uniform(-2.5, 2.5, size=(batch, input_dim)) for _ in range(4)]

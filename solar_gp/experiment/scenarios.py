@@ -374,7 +374,7 @@ def _run_stream_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
             "num_inducing": total_inducing(solar),
         },
         BASE: {
-            **_stream_figures(None, solar.base_model.predict, X_test, F_test, []),
+            **_stream_figures(None, solar.predict_base, X_test, F_test, []),
             "num_inducing": int(solar.base_model.Z.shape[0]),
         },
     }
@@ -425,7 +425,7 @@ def _run_teleop_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
     return {
         SOLAR: _teleop_figures(result, total_inducing(solar)),
         BASE: {
-            "rmse": _frozen_pass_rmse(base.predict, scenario),
+            "rmse": _frozen_pass_rmse(solar.predict_base, scenario),
             "relative_rmse": float("nan"),
             **_update_figures([]),
             "num_models": 1,
