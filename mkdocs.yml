@@ -22,6 +22,7 @@ nav:
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md
   - Scenario suite: scenarios.md
+  - Choices and defaults: choices.md
   - Training: training.md
   - Runtime: runtime.md
   - File format: file-format.md
