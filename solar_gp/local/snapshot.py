@@ -43,7 +43,7 @@ _STATE = (
 )
 """The pickled attributes."""
 
-_DERIVED = ("_G", "_offset", "_HT", "_Kxx_noise", "_floor_noise", "_scratch")
+_DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_Kxx_noise", "_floor_noise", "_scratch")
 """Attributes rebuilt from the state: precomputed arrays and the per-thread scratch space."""
 
 
@@ -206,17 +206,17 @@ class PredictorSnapshot:
     def _local_predictions(self, X):
         """``log w`` ``[N, K]``, local means ``[N, K, R]`` and variances ``[N, K]`` at ``X`` ``[N, d]``."""
         num_models, num_outputs = self._Z.shape[0], self._woodbury_vector.shape[2]
-        L = self._G @ np.concatenate([X.T, X.T * X.T])  # [K + K M, N]
-        L += self._offset[:, None]
+        log_values = self._log_map @ np.concatenate([X.T, X.T * X.T])  # [K + K M, N]
+        log_values += self._log_offset[:, None]
         if self._kernels is None:
-            Kx = np.exp(L[num_models:]).reshape(self._Z.shape[:2] + X.shape[:1])  # [K, M, N]
+            Kx = np.exp(log_values[num_models:]).reshape(self._Z.shape[:2] + X.shape[:1])  # [K, M, N]
             Kxx = self._kern_variance[:, None]  # [K, 1]
         else:
             Kx, Kxx = self._kernel_values(X)
-        out = self._HT @ Kx  # [K, R + M, N]
+        out = self._woodbury_stack @ Kx  # [K, R + M, N]
         var = np.maximum(Kxx - np.vecdot(out[:, num_outputs:], Kx, axis=1), VARIANCE_FLOOR)  # [K, N]
         var += self._noise_variance[:, None]
-        return L[:num_models].T, out[:, :num_outputs].transpose(2, 0, 1), var.T
+        return log_values[:num_models].T, out[:, :num_outputs].transpose(2, 0, 1), var.T
 
     def _local_predictions_one(self, x):
         """``_local_predictions`` for one query ``x`` ``[d]`` (RBF kernels), in scratch buffers.
@@ -229,10 +229,10 @@ class PredictorSnapshot:
             b = self._scratch.buffers = _SingleQueryBuffers(self)
         b.u[: x.shape[0]] = x
         np.multiply(x, x, out=b.u_sq)
-        np.dot(self._G, b.u, out=b.L)
-        b.L += self._offset
+        np.dot(self._log_map, b.u, out=b.log_values)
+        b.log_values += self._log_offset
         np.exp(b.Kx, out=b.Kx)  # from log K(Z_k, x) to K(Z_k, x), [K, M]
-        np.matmul(self._HT, b.Kx_col, out=b.out)  # [K, R + M, 1]
+        np.matmul(self._woodbury_stack, b.Kx_col, out=b.out)  # [K, R + M, 1]
         np.vecdot(b.WiKx, b.Kx, out=b.var)
         np.subtract(self._Kxx_noise, b.var, out=b.var)
         np.maximum(b.var, self._floor_noise, out=b.var)
@@ -330,9 +330,10 @@ class PredictorSnapshot:
     def _derive(self):
         """Arrays precomputed from the state for ``predict``; rebuilt after unpickling.
 
-        ``_G`` and ``_offset`` give, for ``u = [x, x**2]``, ``log w_k`` (eq. (11)) as rows ``0..K-1`` of
-        ``G u + offset`` and, for RBF kernels, ``log k(x, z_km)`` as the following ``K M`` rows.
-        ``_HT`` stacks ``[woodbury_vector, woodbury_inv]`` transposed, ``[K, R + M, M]``.
+        ``_log_map`` and ``_log_offset`` give, for ``u = [x, x**2]``, ``log w_k`` (eq. (11)) as rows
+        ``0..K-1`` of ``_log_map u + _log_offset`` and, for RBF kernels, ``log k(x, z_km)`` as the
+        following ``K M`` rows. ``_woodbury_stack`` is ``[woodbury_vector, woodbury_inv]`` transposed,
+        ``[K, R + M, M]``.
         """
         centers, W, Z = self._centers, self._W, self._Z
         # eq. (11): log w_k = (W c_k)' x - 1/2 W' x**2 - 1/2 c_k' W c_k
@@ -349,9 +350,9 @@ class PredictorSnapshot:
             log_k[np.arange(Z.shape[1]) >= self._num_inducing[:, None]] = -np.inf  # padding: k = 0
             offsets.append(log_k.reshape(-1))
         derived = {
-            "_G": np.concatenate(rows),
-            "_offset": np.concatenate(offsets),
-            "_HT": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2)
+            "_log_map": np.concatenate(rows),
+            "_log_offset": np.concatenate(offsets),
+            "_woodbury_stack": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2)
             .transpose(0, 2, 1)
             .copy(),
             "_Kxx_noise": None if self._kernels is not None else self._kern_variance + self._noise_variance,
@@ -376,16 +377,16 @@ class PredictorSnapshot:
 class _SingleQueryBuffers:
     """Scratch arrays for a single-query prediction, and the views of them that the algebra uses."""
 
-    __slots__ = ("Kx", "Kx_col", "L", "WiKx", "log_w", "means", "out", "u", "u_sq", "var", "var_row")
+    __slots__ = ("Kx", "Kx_col", "WiKx", "log_values", "log_w", "means", "out", "u", "u_sq", "var", "var_row")
 
     def __init__(self, snapshot):
         num_models, size, input_dim = snapshot._Z.shape
         num_outputs = snapshot._woodbury_vector.shape[2]
         self.u = np.empty(2 * input_dim)  # [x, x**2]
         self.u_sq = self.u[input_dim:]
-        self.L = np.empty(num_models * (1 + size))  # G u + offset
-        self.log_w = self.L[None, :num_models]  # [1, K]
-        self.Kx = self.L[num_models:].reshape(num_models, size)  # [K, M]
+        self.log_values = np.empty(num_models * (1 + size))  # log_map u + log_offset
+        self.log_w = self.log_values[None, :num_models]  # [1, K]
+        self.Kx = self.log_values[num_models:].reshape(num_models, size)  # [K, M]
         self.Kx_col = self.Kx[:, :, None]  # [K, M, 1]
         self.out = np.empty((num_models, num_outputs + size, 1))
         self.WiKx = self.out[:, num_outputs:, 0]  # [K, M]
