@@ -102,7 +102,9 @@ def test_the_readme_is_a_front_page_whose_links_exist():
 
 def test_the_config_error_shown_in_the_readme_is_what_the_command_prints(tmp_path, capsys, monkeypatch):
     star = (ROOT / "configs" / "table1" / "star.yaml").read_text()
-    (tmp_path / "star.yaml").write_text(star.replace("w_gen: 0.98", "w_gen: high"))
+    wrong = star.replace("num_inducing: 25}", "num_inducing: 25, w_gen: high}")
+    assert wrong != star, "the example needs star.yaml's model line"
+    (tmp_path / "star.yaml").write_text(wrong)
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit):
         cli.main(["run", "--config", "star.yaml"])
