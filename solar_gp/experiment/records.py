@@ -11,8 +11,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import numbers
+import re
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from ..teleop import TeleopResult
 from .config import from_mapping, to_mapping
@@ -102,6 +105,17 @@ class RunRecord:
         return record_path(self.case, self.model, self.seed)
 
     @property
+    def training_rmse(self) -> float:
+        """RMSE of the tracking error [m] over all the training passes together (NaN without one)."""
+        steps = self.config.loop.num_train_passes * len(self.last_pass_targets)
+        errors = np.asarray(self.errors[:steps])
+        return float(np.sqrt(np.mean(errors**2))) if errors.size else float("nan")
+
+    def metrics(self) -> dict[str, float]:
+        """:attr:`summary` and the figures derived from the traces: ``training_rmse``."""
+        return {**self.summary, "training_rmse": self.training_rmse}
+
+    @property
     def is_own_model(self) -> bool:
         """Whether the run used the case's own model (not one of its baselines)."""
         own = self.config.model
@@ -173,8 +187,21 @@ class RunRecord:
 
 
 def record_path(case: str, model: str, seed: int) -> Path:
-    """``<case>/<model>_seed<k>.json``: where the record of a run lives inside a result store."""
-    return Path(case) / f"{model}_seed{seed}.json"
+    """``<case>/<model>_seed<k>.json``: where the record of a run lives inside a result store, the
+    names as :func:`file_stem` spells them (``SGPR refit`` -> ``sgpr_refit``)."""
+    return Path(file_stem(case)) / f"{file_stem(model)}_seed{seed}.json"
+
+
+def file_stem(name: str) -> str:
+    """``name`` as a file name no shell treats specially: lower case, every run of characters other
+    than letters, digits, ``.``, ``-`` and ``_`` one ``_`` (``"solar[w_gen=0.8]"`` -> ``"solar_w_gen_0.8"``).
+
+    :raises ValueError: if nothing of ``name`` is left.
+    """
+    stem = re.sub(r"[^a-z0-9._-]+", "_", str(name).lower()).strip("_")
+    if not stem.strip("."):
+        raise ValueError(f"{name!r} leaves no file name")
+    return stem
 
 
 def configs_json(config: TeleopConfig, model_config: ModelConfig) -> dict:

@@ -240,14 +240,15 @@ def _backend(scheduler: str | None) -> Iterator[None]:
 
 
 def summarize(records: list[RunRecord]) -> dict:
-    """Mean and spread over seeds of each (case, model): {(case, model): {metric: (mean, std)}}.
+    """Mean and spread over seeds of each (case, model): {(case, model): {metric: (mean, std)}}, over
+    each record's :meth:`~.records.RunRecord.metrics`.
 
     A metric is summarised where every record of the group has it (records stored by an older
     version of the package may lack newer ones).
     """
     grouped: dict[tuple[str, str], list[dict]] = {}
     for record in records:
-        grouped.setdefault((record.case, record.model), []).append(record.summary)
+        grouped.setdefault((record.case, record.model), []).append(record.metrics())
     table = {}
     for key, summaries in grouped.items():
         table[key] = {
