@@ -26,9 +26,9 @@ from .experiment.outputs import (
     write_config,
     write_run_outputs,
 )
-from .experiment.plots import plot_error_timeline, plot_teleop_paths
+from .experiment.plots import plot_error_timeline, plot_sensitivity, plot_teleop_paths
 from .experiment.progress import LoopProgress, progress_bar
-from .experiment.records import RunRecord
+from .experiment.records import RunRecord, file_stem
 from .experiment.runner import MODELS, train_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
@@ -200,13 +200,17 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    """Draw Fig. 4 (paths) or Fig. 5 (error timelines) from the records of a result store.
+    """Draw Fig. 4 (paths), Fig. 5 (error timelines) or Fig. 6 (sensitivity) from a result store.
 
     One panel per case, for one model and one seed: --figure paths draws the commanded and traced
     paths of the frozen pass with each local model's inducing inputs, --figure timeline the tracking
-    error against time with a tick at every update and new model.
+    error against time with a tick at every update and new model. --figure sensitivity draws, from
+    every SOLAR-GP record of a sweep over num_inducing and w_gen, each setting against the mean of
+    --metric over the runs that had it, with the spread over repeats.
     """
     records = load_records(args.store)
+    if args.figure == "sensitivity":
+        return _plot_sensitivity(args, records)
     seed = min(record.seed for record in records) if args.seed is None else args.seed
 
     def wanted(record: RunRecord) -> bool:
@@ -227,7 +231,7 @@ def _plot(args: argparse.Namespace) -> int:
         )
     labels = {record.model for record in chosen}
     label = labels.pop() if len(labels) == 1 else "own"
-    out = args.out or Path(args.store) / f"{args.figure}_{label}_seed{seed}.png"
+    out = args.out or Path(args.store) / f"{args.figure}_{file_stem(label)}_seed{seed}.png"
     if args.figure == "paths":
         figure = plot_teleop_paths(chosen, out)
     else:
@@ -235,6 +239,21 @@ def _plot(args: argparse.Namespace) -> int:
         rate_hz = args.rate_hz or (rates.pop() if len(rates) == 1 else None)
         figure = plot_error_timeline(chosen, rate_hz, out)
     print(f"wrote {figure} ({len(chosen)} run(s): {', '.join(record.case for record in chosen)})")
+    return 0
+
+
+def _plot_sensitivity(args: argparse.Namespace, records: list[RunRecord]) -> int:
+    """Fig. 6 from a sweep's store: every SOLAR-GP record (of --cases), by num_inducing and w_gen."""
+    chosen = [
+        record
+        for record in records
+        if record.model_config.kind == "solar" and (args.cases is None or record.case in args.cases)
+    ]
+    if not chosen:
+        raise ValueError(f"no SOLAR-GP record in {str(args.store)!r} to draw a sensitivity figure from")
+    out = args.out or Path(args.store) / f"sensitivity_{file_stem(args.metric)}.png"
+    figure = plot_sensitivity(chosen, out, metric=args.metric)
+    print(f"wrote {figure} ({len(chosen)} run(s), {args.metric})")
     return 0
 
 
@@ -412,9 +431,21 @@ def _add_sweep(commands) -> None:
 
 
 def _add_plot(commands) -> None:
-    plot = _add_command(commands, "plot", _plot, "Fig. 4 paths or Fig. 5 error timelines from a result store")
+    plot = _add_command(
+        commands,
+        "plot",
+        _plot,
+        "Fig. 4 paths, Fig. 5 error timelines or Fig. 6 sensitivity from a result store",
+    )
     plot.add_argument("store", type=Path, help="a result store, e.g. results/table1")
-    plot.add_argument("--figure", choices=("paths", "timeline"), default="paths", help="what to draw")
+    plot.add_argument(
+        "--figure", choices=("paths", "timeline", "sensitivity"), default="paths", help="what to draw"
+    )
+    plot.add_argument(
+        "--metric",
+        default="training_rmse",
+        help="sensitivity: the RMSE of each run (training_rmse, first_pass_rmse, frozen_rmse, ...)",
+    )
     plot.add_argument("--model", help="the label of the model to draw (default: each case's own model)")
     plot.add_argument("--seed", type=int, help="the seed of the records to draw (default: the smallest)")
     plot.add_argument("--cases", nargs="+", help="the cases to draw (default: all in the store)")
