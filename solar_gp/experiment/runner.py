@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
-from ..robots.trajectories import make_trajectory
+from ..robots.trajectories import TRAJECTORIES, make_trajectory
 from ..teleop import TeleopResult, UpdateBudget, run_parallel_teleop, run_teleop
 from ..teleop.loop import Checkpoint, LoopState
 from .config import (
@@ -60,11 +60,24 @@ def build_robot(config: RobotConfig):
 
 
 def build_waypoints(config: TrajectoryConfig, start: np.ndarray) -> np.ndarray:
-    """[P, d] waypoints of the path, centred at ``start + centre_offset``."""
+    """[P, d] waypoints of the path, centred at ``start + centre_offset``.
+
+    A shape placed by a centre (circle, pentagon, ...) is centred there, with ``num_points`` waypoints;
+    ``setpoints``' ``goals`` [K, d] are offsets from there (its own ``steps_per_goal`` sets the length).
+    """
     offset = np.asarray(config.centre_offset, dtype=float)
     if offset.shape != start.shape:
         raise ValueError(f"trajectory.centre_offset must have {start.size} entries, got {offset.size}")
-    return make_trajectory(config.shape, centre=start + offset, num_points=config.num_points, **config.params)
+    centre = start + offset
+    if "centre" not in inspect.signature(TRAJECTORIES[config.shape]).parameters:
+        params = dict(config.params)
+        goals = np.asarray(params.pop("goals", ()), dtype=float)
+        if goals.ndim != 2 or goals.shape[1:] != start.shape:
+            raise ValueError(
+                f"trajectory.params.goals must be a list of {start.size}-D offsets, got {goals.tolist()}"
+            )
+        return make_trajectory(config.shape, goals=centre + goals, **params)
+    return make_trajectory(config.shape, centre=centre, num_points=config.num_points, **config.params)
 
 
 def build_model(config: ModelConfig, seed: int):
