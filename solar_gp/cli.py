@@ -29,7 +29,7 @@ from .experiment.outputs import (
 from .experiment.plots import plot_error_timeline, plot_sensitivity, plot_teleop_paths
 from .experiment.progress import LoopProgress, progress_bar
 from .experiment.records import RunRecord, file_stem
-from .experiment.runner import MODELS, train_case
+from .experiment.runner import MODELS, case_waypoints, train_case
 from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, summarize
 from .experiment.tables import mean_std
@@ -58,13 +58,14 @@ def _run(args: argparse.Namespace) -> int:
     if every is not None:
         write_config(out, replace(config, seeds=tuple(seeds)))
     runs = []
+    num_waypoints = case_waypoints(config).shape[0]
     print(
         f"case '{config.name}': {config.robot.kind} arm, {config.trajectory.shape} path of "
-        f"{config.trajectory.num_points} waypoints, model {config.model.name} {config.model.params}",
+        f"{num_waypoints} waypoints, model {config.model.name} {config.model.params}",
         flush=True,
     )
     loop = config.loop
-    num_steps = (loop.num_train_passes + int(loop.frozen_pass)) * config.trajectory.num_points
+    num_steps = (loop.num_train_passes + int(loop.frozen_pass)) * num_waypoints
     for seed in seeds:
         if loop.rate_hz is None:
             bar = progress_bar(total=num_steps, desc=f"seed {seed}", unit="step")

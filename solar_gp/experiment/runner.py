@@ -39,6 +39,7 @@ __all__ = [
     "build_model",
     "build_robot",
     "build_waypoints",
+    "case_waypoints",
     "run_case",
     "train_case",
     "shrunk",
@@ -78,6 +79,15 @@ def build_waypoints(config: TrajectoryConfig, start: np.ndarray) -> np.ndarray:
             )
         return make_trajectory(config.shape, goals=centre + goals, **params)
     return make_trajectory(config.shape, centre=centre, num_points=config.num_points, **config.params)
+
+
+def case_waypoints(config: TeleopConfig) -> np.ndarray:
+    """[P, d] the waypoints of one pass of ``config``, placed relative to the start pose's hand."""
+    robot = build_robot(config.robot)
+    q0 = np.asarray(config.q0, dtype=float)
+    if q0.shape != (robot.num_joints,):
+        raise ValueError(f"q0 must have {robot.num_joints} entries for this robot, got {q0.size}")
+    return build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
 
 
 def build_model(config: ModelConfig, seed: int):
@@ -122,11 +132,8 @@ def train_case(
     :param checkpoint: checkpoints to write (the sequential loop only).
     :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
     """
-    robot = build_robot(config.robot)
-    q0 = np.asarray(config.q0, dtype=float)
-    if q0.shape != (robot.num_joints,):
-        raise ValueError(f"q0 must have {robot.num_joints} entries for this robot, got {q0.size}")
-    waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
+    robot, q0 = build_robot(config.robot), np.asarray(config.q0, dtype=float)
+    waypoints = case_waypoints(config)
     _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
     loop = config.loop
