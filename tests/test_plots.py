@@ -105,7 +105,7 @@ def test_sensitivity_draws_both_panels_with_the_mean_and_spread(tmp_path, figure
     assert (
         inducing.get_xlabel() == "(a) inducing inputs per local model" and w_gen.get_xlabel() == "(b) w_gen"
     )
-    assert inducing.get_ylabel() == "training rmse [mm]"
+    assert inducing.get_ylabel() == "RMSE over the training passes [mm]"
     mean_line = inducing.get_lines()[1]
     np.testing.assert_allclose(mean_line.get_xdata(), [10, 25, 40])
     np.testing.assert_allclose(mean_line.get_ydata(), [2.7, 1.2, 2.7])  # mm, over w_gen and seeds

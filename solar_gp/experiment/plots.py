@@ -22,6 +22,14 @@ from .records import RunRecord
 LOG_SCALE_DECADES = 2.0
 """Errors spanning more than this many decades (largest over smallest positive) are drawn on a log axis."""
 
+METRIC_NAMES = {
+    "training_rmse": "RMSE over the training passes",
+    "first_pass_rmse": "first-pass RMSE",
+    "last_train_pass_rmse": "last training pass RMSE",
+    "frozen_rmse": "frozen-pass RMSE",
+}
+"""How axes name the RMSE metrics of a record."""
+
 COMMANDED = {"color": "0.55", "linewidth": 4.0, "alpha": 0.45, "solid_capstyle": "round"}
 """How the commanded path is drawn: wide and pale, so that the traced path shows on top of it."""
 
@@ -198,8 +206,8 @@ def plot_sensitivity(records: list[RunRecord], path: str | Path, *, metric: str 
         if _spans_decades(data[:, 2]):
             axis.set_yscale("log")
         axis.set_xlabel(name)
-        axis.set_ylabel(f"{metric.replace('_', ' ')} [mm]")
-        axis.set_title(f"{name}: mean over the other setting and the repeats", fontsize=9)
+        axis.set_ylabel(f"{METRIC_NAMES.get(metric, metric.replace('_', ' '))} [mm]")
+        axis.set_title("mean over the other setting and the repeats", fontsize=9)
         axis.legend(fontsize=7)
     return _save(fig, path)
 
