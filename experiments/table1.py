@@ -4,7 +4,7 @@ at the package's defaults, beside the baselines, with exact data and with sensor
     python experiments/table1.py [--cases pentagon spiral ...] [--rows own paper defaults ...]
                                  [--noise 0 0.001] [--seeds 0 1 2] [--jobs 2]
                                  [--scheduler tcp://host:8786] [--out results/table1] [--force]
-                                 [--shrink] [--set KEY=VALUE ...]
+                                 [--shrink] [--set KEY=VALUE ...] [--table-only]
 
 Rows of every case (--rows picks some; all by default):
 
@@ -21,6 +21,7 @@ Each case runs once per --noise value (the standard deviation of the sensor nois
 positions [m]; 0 is exact data). Every run is stored under --out (a run already stored with the same
 config is not run again: delete it or pass --force); the table is printed and written to
 <out>/table1.md, and Fig. 4 is drawn from the first seed's runs of the case's own model.
+--table-only runs nothing and prints the table of every run stored in --out for the chosen cases.
 """
 
 import argparse
@@ -32,7 +33,7 @@ from solar_gp.experiment.comparison import package_defaults, paper_method, total
 from solar_gp.experiment.config import ModelConfig, TeleopConfig, case_files, load_config, parse_assignments
 from solar_gp.experiment.plots import plot_teleop_paths
 from solar_gp.experiment.runner import shrunk
-from solar_gp.experiment.sweep import Run, execute_all, runs_of, summarize
+from solar_gp.experiment.sweep import Run, execute_all, load_records, runs_of, summarize
 from solar_gp.experiment.tables import summary_cell
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,8 +81,14 @@ def total_runs(cases, records) -> list[Run]:
     for case in cases:
         own = [r for r in records if r.case == case.name and r.model == case.model.name]
         model = total_inducing_baseline(own)
-        runs += [Run(case, model, seed) for seed in case.seeds]
+        runs += [Run(replace(case, baselines=()), model, seed) for seed in case.seeds]
     return runs
+
+
+def independent(run: Run) -> Run:
+    """``run`` with its case's list of baselines left out of its identity: a stored run is reused
+    whichever other rows are asked for."""
+    return Run(replace(run.case, baselines=()), run.model, run.seed)
 
 
 def markdown_table(table, cases, models_of) -> str:
@@ -124,6 +131,9 @@ def main() -> None:
         metavar="KEY=VALUE",
         help="override SolarGP options of every case's own model, e.g. --set w_gen=0.98",
     )
+    parser.add_argument(
+        "--table-only", action="store_true", help="run nothing: print the table of the runs stored in --out"
+    )
     parser.add_argument("--shrink", action="store_true", help="a quick smoke run: small paths, one seed")
     parser.add_argument("-v", "--verbose", action="store_true")
     args = parser.parse_args()
@@ -148,13 +158,18 @@ def main() -> None:
     ]
     cases = [with_noise(case, noise) for noise in args.noise for case in cases]
     run_options = {"n_jobs": args.jobs, "force": args.force, "scheduler": args.scheduler, "progress": True}
-    if "own" in args.rows or "total" in args.rows:
-        runs = runs_of(cases)
+    if args.table_only:
+        names = {case.name for case in cases}
+        records = [record for record in load_records(args.out) if record.case in names]
     else:
-        runs = [run for run in runs_of(cases) if run.model is not run.case.model]
-    records = execute_all(runs, args.out, **run_options)
-    if "total" in args.rows:
-        records += execute_all(total_runs(cases, records), args.out, **run_options)
+        runs = [
+            independent(run)
+            for run in runs_of(cases)
+            if run.model is not run.case.model or "own" in args.rows or "total" in args.rows
+        ]
+        records = execute_all(runs, args.out, **run_options)
+        if "total" in args.rows:
+            records += execute_all(total_runs(cases, records), args.out, **run_options)
     table = summarize(records)
     models_of = {}
     for record in records:
