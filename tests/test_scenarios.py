@@ -7,6 +7,7 @@ import pytest
 
 from solar_gp.cli import main
 from solar_gp.experiment import scenarios as sc
+from solar_gp.experiment.records import record_path
 from solar_gp.experiment.runner import build_model, run_case
 from solar_gp.experiment.scenarios import (
     BASE,
@@ -112,7 +113,7 @@ def test_settings_reach_the_solar_column_only_and_are_labelled(tmp_path):
     assert results.labels == [label]
     table = results.of("tiny", label)
     assert table[SOLAR][0].num_models == 1
-    assert (tmp_path / "store" / "tiny" / f"{label}_seed0.json").exists()
+    assert (tmp_path / "store" / record_path("tiny", label, 0)).exists()
     assert (tmp_path / "store" / "tiny" / "ssgp_seed0.json").exists()
     assert not (tmp_path / "store" / "tiny" / "ssgp_seed0.json").read_text().count("max_models")
     with pytest.raises(ValueError, match="comparator's"):
@@ -304,7 +305,7 @@ def test_bench_scenarios_prints_the_tables_and_the_targets(tmp_path, capsys):
     for method in METHODS:
         assert method in out
     assert "floors met:" in out and "vs SSGP (M)" in out
-    assert (store / "tiny" / "solar[max_iters=5,w_gen=0.6]_seed0.json").exists()
+    assert (store / record_path("tiny", "solar[max_iters=5,w_gen=0.6]", 0)).exists()
     with pytest.raises(SystemExit):
         main(argv + ["--set", "max_iters"])
     assert "expected KEY=VALUE" in capsys.readouterr().err

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..robots import PlanarArm, baxter_left_arm, spatial_arm
-from ..robots.trajectories import make_trajectory
+from ..robots.trajectories import TRAJECTORIES, make_trajectory
 from ..teleop import TeleopResult, UpdateBudget, run_parallel_teleop, run_teleop
 from ..teleop.loop import Checkpoint, LoopState
 from .config import (
@@ -39,6 +39,7 @@ __all__ = [
     "build_model",
     "build_robot",
     "build_waypoints",
+    "case_waypoints",
     "run_case",
     "train_case",
     "shrunk",
@@ -60,11 +61,33 @@ def build_robot(config: RobotConfig):
 
 
 def build_waypoints(config: TrajectoryConfig, start: np.ndarray) -> np.ndarray:
-    """[P, d] waypoints of the path, centred at ``start + centre_offset``."""
+    """[P, d] waypoints of the path, centred at ``start + centre_offset``.
+
+    A shape placed by a centre (circle, pentagon, ...) is centred there, with ``num_points`` waypoints;
+    ``setpoints``' ``goals`` [K, d] are offsets from there (its own ``steps_per_goal`` sets the length).
+    """
     offset = np.asarray(config.centre_offset, dtype=float)
     if offset.shape != start.shape:
         raise ValueError(f"trajectory.centre_offset must have {start.size} entries, got {offset.size}")
-    return make_trajectory(config.shape, centre=start + offset, num_points=config.num_points, **config.params)
+    centre = start + offset
+    if "centre" not in inspect.signature(TRAJECTORIES[config.shape]).parameters:
+        params = dict(config.params)
+        goals = np.asarray(params.pop("goals", ()), dtype=float)
+        if goals.ndim != 2 or goals.shape[1:] != start.shape:
+            raise ValueError(
+                f"trajectory.params.goals must be a list of {start.size}-D offsets, got {goals.tolist()}"
+            )
+        return make_trajectory(config.shape, goals=centre + goals, **params)
+    return make_trajectory(config.shape, centre=centre, num_points=config.num_points, **config.params)
+
+
+def case_waypoints(config: TeleopConfig) -> np.ndarray:
+    """[P, d] the waypoints of one pass of ``config``, placed relative to the start pose's hand."""
+    robot = build_robot(config.robot)
+    q0 = np.asarray(config.q0, dtype=float)
+    if q0.shape != (robot.num_joints,):
+        raise ValueError(f"q0 must have {robot.num_joints} entries for this robot, got {q0.size}")
+    return build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
 
 
 def build_model(config: ModelConfig, seed: int):
@@ -117,11 +140,8 @@ def train_case(
     :param checkpoint: checkpoints to write (the sequential loop only).
     :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
     """
-    robot = build_robot(config.robot)
-    q0 = np.asarray(config.q0, dtype=float)
-    if q0.shape != (robot.num_joints,):
-        raise ValueError(f"q0 must have {robot.num_joints} entries for this robot, got {q0.size}")
-    waypoints = build_waypoints(config.trajectory, robot.fk(q0[np.newaxis, :])[0])
+    robot, q0 = build_robot(config.robot), np.asarray(config.q0, dtype=float)
+    waypoints = case_waypoints(config)
     _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
     loop = config.loop
