@@ -376,9 +376,10 @@ def _bench_update_compare(args: argparse.Namespace) -> int:
             row.lean_cpu_seconds,
             row.max_mean_difference,
         )
-    every = [np.concatenate([getattr(row, name) for row in rows]) for name in (
-        "models_trained", "gpy_seconds", "lean_seconds", "gpy_cpu_seconds", "lean_cpu_seconds"
-    )]
+    every = [
+        np.concatenate([getattr(row, name) for row in rows])
+        for name in ("models_trained", "gpy_seconds", "lean_seconds", "gpy_cpu_seconds", "lean_cpu_seconds")
+    ]
     line("all", *every, max(row.max_mean_difference for row in rows))
     return 0
 
@@ -456,17 +457,12 @@ def _add_ros_parser(commands) -> None:
             "ros_args", nargs="*", help="after --: ROS arguments, e.g. -- --ros-args -p rate_hz:=100"
         )
         node.set_defaults(run=_ros_node, node=name)
-    demo = nodes.add_parser(
-        "demo",
-        help="the three nodes in processes of their own and a tester",
-        description=inspect.getdoc(_ros_demo),
-        formatter_class=_HelpFormatter,
-    )
+    demo = _add_command(nodes, "demo", _ros_demo, "the three nodes in processes of their own and a tester")
     demo.add_argument("--config", help="a case YAML, e.g. configs/table1/pentagon.yaml")
     demo.add_argument("--domain-id", type=int, help="the demo's ROS domain id (default: from the process id)")
     demo.add_argument("--workdir", help="for the nodes' logs and the checkpoint (default: a new temp dir)")
     demo.add_argument("--timeout", type=float, default=180.0, help="seconds to wait for the first model")
-    demo.set_defaults(run=_ros_demo)
+
 
 # ------------------------------------------------------------------------------ bench scenarios
 
@@ -574,11 +570,11 @@ def _print_targets(results: ScenarioResults, label: str) -> None:
 
 def _add_scenarios_parser(benches) -> None:
     """``solar-gp bench scenarios``: its own parser block."""
-    scenarios = benches.add_parser(
+    scenarios = _add_command(
+        benches,
         "scenarios",
-        help="the scenario suite: SOLAR-GP at its defaults (or --set) against baselines",
-        description=inspect.getdoc(_bench_scenarios),
-        formatter_class=_HelpFormatter,
+        _bench_scenarios,
+        "the scenario suite: SOLAR-GP at its defaults (or --set) against baselines",
     )
     scenarios.add_argument("names", nargs="*", metavar="NAME", help="scenarios to run (default: all)")
     scenarios.add_argument("--seeds", nargs="+", type=int, help="seeds (default: each scenario's)")
@@ -599,7 +595,6 @@ def _add_scenarios_parser(benches) -> None:
     scenarios.add_argument("--quick", action="store_true", help="small forms of the scenarios (smoke runs)")
     scenarios.add_argument("--force", action="store_true", help="rerun runs already stored")
     scenarios.add_argument("--dir", type=Path, default=SCENARIO_DIR, help="where the scenario files are")
-    scenarios.set_defaults(run=_bench_scenarios)
 
 
 def _defaults_of(function) -> dict:
