@@ -6,7 +6,7 @@ import logging
 import numpy as np
 import pytest
 
-from solar_gp.local.partition import Partition, log_proximity, proximity
+from solar_gp.local.partition import DROPPED, UNOPENED, Partition, log_proximity, proximity
 
 W1 = np.ones(1)
 W_JOIN_WITHIN_ONE = np.exp(-0.5)  # in 1-D with W = 1: join iff |x - c| <= 1
@@ -106,6 +106,34 @@ def test_cap_below_current_size_opens_no_model():
     assert new.num_models == 3
 
 
+def test_a_new_model_with_too_few_inputs_is_not_opened():
+    part = Partition(np.array([[0.0]]), np.array([3]))
+    X = [[0.5], [5.0], [5.5], [10.0], [20.0], [20.2], [20.4], [0.2]]
+    labels, new = part.assign(X, W1, W_JOIN_WITHIN_ONE, min_new_inputs=3)
+    np.testing.assert_array_equal(labels, [0, UNOPENED, UNOPENED, UNOPENED, 1, 1, 1, 0])
+    np.testing.assert_allclose(new.centers, [[(0.0 * 3 + 0.5 + 0.2) / 5], [20.2]])
+    np.testing.assert_array_equal(new.counts, [5, 3])
+    opened_all, everything = part.assign(X, W1, W_JOIN_WITHIN_ONE)  # min_new_inputs=1: the paper's rule
+    np.testing.assert_array_equal(opened_all, [0, 1, 1, 2, 3, 3, 3, 0])
+    assert everything.num_models == 4
+
+
+def test_an_existing_model_keeps_its_inputs_whatever_min_new_inputs():
+    part = Partition(np.array([[0.0], [10.0]]), np.array([1, 1]))
+    labels, new = part.assign([[10.5], [30.0]], W1, W_JOIN_WITHIN_ONE, min_new_inputs=5)
+    np.testing.assert_array_equal(labels, [1, UNOPENED])
+    np.testing.assert_array_equal(new.counts, [1, 2])
+
+
+def test_dropped_and_unopened_inputs_are_told_apart():
+    part = Partition(np.array([[0.0]]), np.array([1]))
+    labels, new = part.assign(
+        [[5.0], [10.0], [10.1]], W1, W_JOIN_WITHIN_ONE, max_models=2, on_cap="drop", min_new_inputs=2
+    )
+    np.testing.assert_array_equal(labels, [UNOPENED, DROPPED, DROPPED])
+    assert new.num_models == 1
+
+
 def test_assign_never_mutates_the_partition():
     part = Partition(np.array([[0.0, 0.0]]), np.array([3]))
     centers, counts = part.centers.copy(), part.counts.copy()
@@ -150,11 +178,14 @@ def test_empty_partition():
         ({"max_models": 0}, "max_models must be"),
         ({"max_models": 2.5}, "max_models must be"),
         ({"on_cap": "oldest"}, "on_cap must be one of"),
+        ({"min_new_inputs": 0}, "min_new_inputs must be a positive integer"),
+        ({"min_new_inputs": 1.5}, "min_new_inputs must be a positive integer"),
+        ({"min_new_inputs": True}, "min_new_inputs must be a positive integer"),
     ],
 )
 def test_assign_rejects_bad_arguments(kwargs, match):
     args = {"X": np.zeros((1, 2)), "W": np.ones(2), "w_gen": 0.5} | kwargs
-    options = {key: args.pop(key) for key in ("max_models", "on_cap") if key in args}
+    options = {key: args.pop(key) for key in ("max_models", "on_cap", "min_new_inputs") if key in args}
     with pytest.raises(ValueError, match=match):
         Partition.empty(2).assign(args["X"], args["W"], args["w_gen"], **options)
 

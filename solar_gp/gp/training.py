@@ -22,9 +22,11 @@ def floor_noise(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR
     """Constrain the likelihood's variance to [floor, NOISE_CEILING] (in place), raising it to the floor.
 
     A likelihood already so constrained (a copy of a floored one, as every streaming update makes) is
-    left alone: re-constraining costs two evaluations of the model's bound.
+    left alone: re-constraining costs two evaluations of the model's bound. So is a fixed variance.
     """
     variance = likelihood.variance
+    if variance.is_fixed:
+        return
     if variance.item() < floor:
         likelihood.variance = 2.0 * floor
     if not _is_bounded(variance, floor, NOISE_CEILING):

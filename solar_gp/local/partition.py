@@ -18,6 +18,12 @@ logger = logging.getLogger(__name__)
 
 CAP_POLICIES = ("nearest", "drop")
 
+DROPPED = -1
+"""The label :meth:`Partition.assign` gives an input dropped at the cap (``on_cap="drop"``)."""
+
+UNOPENED = -2
+"""The label :meth:`Partition.assign` gives an input whose new model had too few inputs to open."""
+
 
 def log_proximity(X, centers, W):
     """Log of the proximity of eq. (11), ``log w_k = -1/2 (x - c_k)' W (x - c_k)``.
@@ -95,14 +101,16 @@ class Partition:
         """Dimension ``d`` of the inputs."""
         return self.centers.shape[1]
 
-    def assign(self, X, W, w_gen, *, max_models=None, on_cap="nearest"):
+    def assign(self, X, W, w_gen, *, max_models=None, on_cap="nearest", min_new_inputs=1):
         """Assign inputs to local models in order, opening models by the w_gen rule.
 
         Each input joins the model of largest proximity (eq. (11)) if that proximity is at least
         ``w_gen``, and otherwise opens a new model centred on it. After each addition the model's centre
         is updated to the running mean of its inputs. ``w_gen = 0`` keeps a single model; ``w_gen = 1``
-        opens a model for nearly every input. ``self`` is left unchanged, so a caller can discard the
-        result if training on it fails.
+        opens a model for nearly every input. A new model that ends up with fewer than
+        ``min_new_inputs`` of the inputs is not opened: its inputs are left unassigned (label
+        ``UNOPENED``), and a later batch may open a model there. ``self`` is left unchanged, so a caller can discard
+        the result if training on it fails.
 
         :param X: inputs in arrival order, ``[N, d]``
         :param W: the diagonal of the metric ``W``, ``[d]``
@@ -111,10 +119,13 @@ class Partition:
         :param on_cap: what to do with an input that would open a model once the cap is reached:
             ``"nearest"`` (default) assigns it to the nearest model; ``"drop"`` leaves it unassigned
             (label ``-1``) as the published SOLAR-GP code does, and logs a warning with the count
-        :returns: ``(labels, partition)``: the model index of each input (``-1`` if dropped), ``[N]``,
-            and the new partition
+        :param min_new_inputs: fewest inputs of this batch a new model must receive to be opened
+        :returns: ``(labels, partition)``: the model index of each input (``-1`` if dropped,
+            ``UNOPENED`` if its model was not opened), ``[N]``, and the new partition
         """
         X = as_matrix(X, "X", columns=self.input_dim, allow_empty=True)
+        if isinstance(min_new_inputs, bool) or int(min_new_inputs) != min_new_inputs or min_new_inputs < 1:
+            raise ValueError(f"min_new_inputs must be a positive integer, got {min_new_inputs!r}")
         log_w_gen = _check_threshold(w_gen)
         W = _check_metric(W, self.input_dim)
         cap = _check_cap(max_models, on_cap)
@@ -133,7 +144,13 @@ class Partition:
                 counts[k] += 1
                 centers[k] += (x - centers[k]) / counts[k]
 
-        num_dropped = int(np.count_nonzero(labels < 0))
+        num_dropped = int(np.count_nonzero(labels == DROPPED))
+        kept = np.flatnonzero((np.arange(k_used) < num_old) | (counts[:k_used] >= min_new_inputs))
+        if kept.size < k_used:
+            index = np.full(k_used, -1, dtype=np.intp)
+            index[kept] = np.arange(kept.size)
+            labels = np.where(labels < 0, labels, np.where(index[labels] >= 0, index[labels], UNOPENED))
+            centers, counts, k_used = centers[kept], counts[kept], kept.size
         if num_dropped:
             logger.warning(
                 "dropped %d of %d inputs: the cap of %d local models is reached (on_cap='drop')",
@@ -155,7 +172,7 @@ class Partition:
             return nearest
         if not capped:
             return centers.shape[0]
-        return nearest if on_cap == "nearest" else -1
+        return nearest if on_cap == "nearest" else DROPPED
 
 
 def _check_metric(W, input_dim):
