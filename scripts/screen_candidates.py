@@ -38,7 +38,7 @@ def run(label, settings, base_factor, names, seeds, jobs, out):
 def table(labels, out):
     errors = collections.defaultdict(lambda: collections.defaultdict(dict))  # case -> column -> seed
     kinds = {}
-    for record in load_records(Path(out)):
+    for record in load_records(Path(out), ScenarioRun):
         kinds[record["case"]] = record["kind"]
         for method, figures in record["methods"].items():
             column = record["model"] if method == SOLAR else method

@@ -229,9 +229,10 @@ def test_run_outputs_of_a_model_without_a_file_format(tmp_path, caplog):
 
 
 def resumable_case():
-    """A short sequential case that opens several local models (w_gen 0.999)."""
+    """A short sequential case that opens several local models (w_gen 0.999, a model for any pair)."""
     case = shrunk(TeleopConfig(), num_points=20, max_iters=10, num_train_passes=2)
-    return replace(case, model=replace(case.model, params={**case.model.params, "w_gen": 0.999}))
+    params = {**case.model.params, "w_gen": 0.999, "min_new_pairs": 1}
+    return replace(case, model=replace(case.model, params=params))
 
 
 def test_a_run_resumed_from_each_checkpoint_equals_the_uninterrupted_run(tmp_path):

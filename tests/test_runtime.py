@@ -75,7 +75,7 @@ def test_trainer_learns_every_pair_and_hands_the_model_back(start_method):
         for seed in (1, 2, 3):
             trainer.submit(*sine_data(5, d=2, seed=seed))
     trained = trainer.model
-    assert int(np.sum(trained.pair_counts)) == 20 + 15
+    assert int(np.sum(trained.pair_counts)) + trained.num_unassigned == 20 + 15
     assert sum(r.num_pairs for r in trainer.reports) == 15 and not any(r.failed for r in trainer.reports)
     np.testing.assert_allclose(
         trainer.snapshot().predict(X_test)[0], trained.predict(X_test)[0], rtol=1e-10, atol=1e-12

@@ -5,6 +5,7 @@ import pickle
 
 import GPy
 import numpy as np
+import paramz
 import pytest
 
 from solar_gp import OSGPR, SolarGP
@@ -53,7 +54,7 @@ def assert_same_state(a, b):
 
 
 def test_near_pair_joins_and_far_pair_opens_a_model():
-    solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar = SolarGP(num_inducing=8, w_gen=0.5, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, n=25))
     centre = solar.centers[0].copy()
     solar.update(np.array([[centre[0] + 1e-3]]), np.array([[0.5, 0.8]]))
@@ -135,7 +136,12 @@ def test_growing_domain_spawns_models_and_keeps_old_regions():
 
 def test_new_local_models_grow_their_inducing_inputs_to_m():
     solar = SolarGP(
-        num_inducing=6, w_gen=0.5, new_model_seeding="hyperparameters", max_iters=MAX_ITERS, seed=0
+        num_inducing=6,
+        w_gen=0.5,
+        new_model_seeding="hyperparameters",
+        min_new_pairs=1,
+        max_iters=MAX_ITERS,
+        seed=0,
     )
     solar.initialize(*sine_batch(0.0, 1.0, n=20))
     far = solar.centers[0] + 10.0 / np.sqrt(solar.W)
@@ -264,6 +270,86 @@ def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_dist
         np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
+def test_base_fallback_sits_at_fallback_distance_times_the_generation_distance():
+    def fallback_log_proximity(solar):
+        return solar._mixture_options(solar._state)["fallback_log_proximity"]
+
+    c = solar_module.LOCAL_PRECISION_SHARPNESS
+    near = grown(SolarGP(num_inducing=6, w_gen=0.8, fallback_distance=0.5, max_iters=MAX_ITERS, seed=0), 3)
+    assert fallback_log_proximity(near) == pytest.approx(-c * 0.25, rel=1e-12)
+    at_gen = grown(SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0), 3)
+    assert fallback_log_proximity(at_gen) == pytest.approx(-c, rel=1e-12)
+    Xs = np.linspace(-0.5, 3.5, 9)[:, None]
+    for ours, theirs in zip(near.snapshot().predict(Xs), near.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+
+
+# ---------------------------------------------------------------- new local models
+
+
+def far_batch(solar, n, *, seed=5):
+    """n pairs about 10 base lengthscales beyond the first model's center, within 0.01 of each other."""
+    x0 = solar.centers[0, 0] + 10.0 / np.sqrt(solar.W[0])
+    rng = np.random.default_rng(seed)
+    X = x0 + 0.01 * rng.uniform(size=(n, 1))
+    return X, np.hstack([np.sin(X), np.cos(X)])
+
+
+def test_a_new_model_keeps_the_base_hyperparameters_in_its_first_optimisation():
+    fixed = SolarGP(num_inducing=6, w_gen=0.5, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
+    fixed.initialize(*sine_batch(0.0, 1.0, n=25))
+    Z_before = far_batch(fixed, 6)[0]
+    fixed.update(*far_batch(fixed, 6))
+    new, base = fixed.local_models[1], fixed.base_model
+    np.testing.assert_array_equal(new.kern.param_array, base.kern.param_array)
+    np.testing.assert_array_equal(new.likelihood.param_array, base.likelihood.param_array)
+    assert not np.allclose(new.Z.values[: len(Z_before)], Z_before)  # its inducing inputs were optimised
+    assert new.constraints[paramz.transformations.__fixed__].size == 0  # nothing is left fixed
+    fixed.update(*far_batch(fixed, 6, seed=6))  # from its second batch on it learns its own
+    assert not np.allclose(fixed.local_models[1].kern.param_array, fixed.base_model.kern.param_array)
+
+    learned = SolarGP(
+        num_inducing=6,
+        w_gen=0.5,
+        min_new_pairs=1,
+        new_model_hyperparameters="learned",
+        max_iters=MAX_ITERS,
+        seed=0,
+    )
+    learned.initialize(*sine_batch(0.0, 1.0, n=25))
+    learned.update(*far_batch(learned, 6))
+    assert not np.allclose(learned.local_models[1].kern.param_array, learned.base_model.kern.param_array)
+
+
+def test_holding_a_new_models_hyperparameters_keeps_what_the_caller_fixed():
+    kernel = GPy.kern.RBF(1, ARD=True)
+    kernel.variance.fix(warning=False)
+    solar = SolarGP(num_inducing=6, w_gen=0.5, kernel=kernel, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=25))
+    solar.update(*far_batch(solar, 6))
+    new = solar.local_models[1]
+    assert new.kern.variance.is_fixed and not new.kern.lengthscale._has_fixes()
+    assert not new.likelihood.variance._has_fixes()
+
+
+def test_a_new_model_opens_only_with_more_pairs_than_hyperparameters_by_default():
+    solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=25))
+    num_hyperparameters = solar.base_model.kern.size + solar.base_model.likelihood.size  # d + 2 = 3
+    base_before = solar.base_model.param_array.copy()
+    solar.update(*far_batch(solar, num_hyperparameters))
+    assert solar.num_models == 1 and solar.pair_counts.tolist() == [25] and solar.num_dropped == 0
+    assert solar.num_unassigned == num_hyperparameters
+    assert not np.array_equal(solar.base_model.param_array, base_before)  # the base model learned them
+    solar.update(*far_batch(solar, num_hyperparameters + 1, seed=6))
+    assert solar.num_models == 2 and solar.pair_counts.tolist() == [25, num_hyperparameters + 1]
+
+    paper = SolarGP(num_inducing=6, w_gen=0.5, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
+    paper.initialize(*sine_batch(0.0, 1.0, n=25))
+    paper.update(*far_batch(paper, 1))
+    assert paper.num_models == 2
+
+
 # ---------------------------------------------------------------- the cap
 
 
@@ -373,6 +459,11 @@ def test_predict_shapes_and_positive_variance():
         ({"inducing_region": "yes"}, "inducing_region"),
         ({"scale_outputs": 1}, "scale_outputs"),
         ({"base_fallback": None}, "base_fallback"),
+        ({"new_model_hyperparameters": "fixed"}, "new_model_hyperparameters must be one of"),
+        ({"min_new_pairs": 0}, "min_new_pairs"),
+        ({"min_new_pairs": 2.5}, "min_new_pairs"),
+        ({"fallback_distance": 0.0}, "fallback_distance must be positive"),
+        ({"fallback_distance": "far"}, "fallback_distance must be a number"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):

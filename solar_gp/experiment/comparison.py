@@ -24,12 +24,14 @@ PAPER_METHOD = {
     "w_gen": 0.975,
     "base_fallback": False,
     "scale_outputs": False,
+    "new_model_hyperparameters": "learned",
+    "min_new_pairs": 1,
 }
 """SOLAR-GP's settings as the authors publish them: the mixture of eq. (17), a new local model seeded
 with the base model's posterior (their code), the w_gen of their launch file (the paper's Table I
 does not state one; its Fig. 6 found 0.8 best on Baxter, which opens no second model on our Table I
-paths), and none of the package's additions (no base model in the mixture, no output scaling; see
-docs/choices.md)."""
+paths), and none of the package's additions (no base model in the mixture, no output scaling, a new
+model for any pair, a new model's hyperparameters learned on its first pairs; see docs/choices.md)."""
 
 PAPER_LABEL = "SOLAR-GP paper"
 DEFAULTS_LABEL = "SOLAR-GP defaults"

@@ -109,8 +109,8 @@ class Partition:
         is updated to the running mean of its inputs. ``w_gen = 0`` keeps a single model; ``w_gen = 1``
         opens a model for nearly every input. A new model that ends up with fewer than
         ``min_new_inputs`` of the inputs is not opened: its inputs are left unassigned (label
-        ``UNOPENED``), and a later batch may open a model there. ``self`` is left unchanged, so a caller can discard
-        the result if training on it fails.
+        ``UNOPENED``), and a later batch may open a model there. ``self`` is left unchanged, so a
+        caller can discard the result if training on it fails.
 
         :param X: inputs in arrival order, ``[N, d]``
         :param W: the diagonal of the metric ``W``, ``[d]``

@@ -28,13 +28,16 @@ from .inducing import (
     within_generation_distance,
 )
 from .mixture import WEIGHTING_RULES, check_rule, mixture_predict
-from .partition import CAP_POLICIES, Partition
+from .partition import CAP_POLICIES, DROPPED, UNOPENED, Partition
 from .snapshot import PredictorSnapshot
 
 logger = logging.getLogger(__name__)
 
 SEEDING_RULES = ("hyperparameters", "posterior", "restricted")
 """How a new local model starts (see :class:`SolarGP`)."""
+
+NEW_MODEL_HYPERPARAMETERS = ("base", "learned")
+"""What a new local model's first optimisation does with the kernel and noise it starts from."""
 
 SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
 """The mixture rules of :mod:`solar_gp.local.mixture`, and ``"local_precision"``, which depends on w_gen."""
@@ -56,6 +59,7 @@ class _State:
     extents: np.ndarray  # [K, 2, d] the smallest and largest input of each local model's pairs
     output_scale: float  # the models learn Y / output_scale
     num_dropped: int
+    num_unassigned: int  # pairs whose new model had too few pairs to open (min_new_pairs)
     rng: np.random.Generator  # advanced by this state's choices of inducing inputs
 
 
@@ -96,10 +100,19 @@ class SolarGP:
     :param inducing_region: keep each local model's inducing inputs in its region: the box around the
         pairs it has received widened by the generation distance (see :mod:`solar_gp.local.inducing`),
         bounded there while optimised, and fill a new model's inducing inputs only from that box.
+    :param new_model_hyperparameters: ``"base"``: a new local model keeps the base model's kernel and
+        noise hyperparameters in its first optimisation (its inducing inputs are optimised), and learns
+        its own from its second batch on; ``"learned"`` (the paper): it optimises them on its first pairs.
+    :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
+        pairs of a model too small to open are learned by the base model only (a later update may open a
+        model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
+        RBF kernel); 1 opens a model for any pair (the paper).
     :param scale_outputs: learn ``Y / s``, ``s`` the root mean square of the initial outputs, and
         predict in the units of ``Y``: the fit is then the same at any output scale.
-    :param base_fallback: also weigh the base model in the mixture, as an expert whose proximity is
-        ``w_gen`` at every query (the proximity of a pair that just opens a model).
+    :param base_fallback: also weigh the base model in the mixture, as an expert whose proximity at
+        every query is that of a point at ``fallback_distance`` times the generation distance ``d_gen``
+        (at 1, ``w_gen``: the proximity of a pair that just opens a model).
+    :param fallback_distance: see ``base_fallback``; a positive number.
     :param max_iters: optimiser iterations for each model at each update.
     :param noise_variance: initial Gaussian noise variance of the first model (of ``Y / s`` under
         ``scale_outputs``).
@@ -120,18 +133,22 @@ class SolarGP:
         new_model_seeding: str = "restricted",
         inducing_refresh: float = 0.0,
         inducing_region: bool = False,
+        new_model_hyperparameters: str = "base",
+        min_new_pairs: int | None = None,
         scale_outputs: bool = True,
         base_fallback: bool = True,
+        fallback_distance: float = 1.0,
         max_iters: int = 10,
         noise_variance: float = 1e-2,
         seed: int | None = None,
     ):
-        w_gen, inducing_refresh, noise_variance = (
+        w_gen, inducing_refresh, noise_variance, fallback_distance = (
             as_real(value, name)
             for value, name in (
                 (w_gen, "w_gen"),
                 (inducing_refresh, "inducing_refresh"),
                 (noise_variance, "noise_variance"),
+                (fallback_distance, "fallback_distance"),
             )
         )
         as_count(num_inducing, "num_inducing")
@@ -154,6 +171,15 @@ class SolarGP:
             raise ValueError(f"new_model_seeding must be one of {SEEDING_RULES}, got {new_model_seeding!r}")
         if not 0.0 <= inducing_refresh <= 1.0:
             raise ValueError(f"inducing_refresh must be in [0, 1], got {inducing_refresh!r}")
+        if new_model_hyperparameters not in NEW_MODEL_HYPERPARAMETERS:
+            raise ValueError(
+                f"new_model_hyperparameters must be one of {NEW_MODEL_HYPERPARAMETERS}, "
+                f"got {new_model_hyperparameters!r}"
+            )
+        if min_new_pairs is not None:
+            as_count(min_new_pairs, "min_new_pairs")
+        if not fallback_distance > 0:
+            raise ValueError(f"fallback_distance must be positive, got {fallback_distance!r}")
         for name, flag in (
             ("inducing_region", inducing_region),
             ("scale_outputs", scale_outputs),
@@ -177,8 +203,11 @@ class SolarGP:
         self.new_model_seeding = new_model_seeding
         self.inducing_refresh = float(inducing_refresh)
         self.inducing_region = bool(inducing_region)
+        self.new_model_hyperparameters = new_model_hyperparameters
+        self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
         self.base_fallback = bool(base_fallback)
+        self.fallback_distance = float(fallback_distance)
         self.max_iters = int(max_iters)
         self.noise_variance = float(noise_variance)
         self.seed = seed
@@ -238,6 +267,7 @@ class SolarGP:
             extents=np.stack([X.min(axis=0), X.max(axis=0)])[None],
             output_scale=output_scale,
             num_dropped=0,
+            num_unassigned=0,
             rng=rng,
         )
         logger.info(
@@ -273,7 +303,12 @@ class SolarGP:
         )
         W = _metric(base.kern)
         labels, partition = state.partition.assign(
-            X, W, self.w_gen, max_models=self.max_models, on_cap=self.on_cap
+            X,
+            W,
+            self.w_gen,
+            max_models=self.max_models,
+            on_cap=self.on_cap,
+            min_new_inputs=self._min_new_pairs(base),
         )
         local = list(state.local)
         extents = np.concatenate(
@@ -297,7 +332,9 @@ class SolarGP:
                 )
             if region is not None:
                 bound_inducing_inputs(model, *region)
-            model = self._optimized(model)
+            model = self._optimized(
+                model, hyperparameters=not is_new or self.new_model_hyperparameters == "learned"
+            )
             if is_new:
                 local.append(model)
             else:
@@ -311,7 +348,8 @@ class SolarGP:
             partition=partition,
             extents=extents,
             output_scale=state.output_scale,
-            num_dropped=state.num_dropped + int(np.sum(labels < 0)),
+            num_dropped=state.num_dropped + int(np.sum(labels == DROPPED)),
+            num_unassigned=state.num_unassigned + int(np.sum(labels == UNOPENED)),
             rng=rng,
         )
 
@@ -348,8 +386,33 @@ class SolarGP:
             return None
         return region_box(extent, generation_radius(W, self.w_gen))
 
-    def _optimized(self, model: OSGPR) -> OSGPR:
-        train(model, self.max_iters)
+    def _min_new_pairs(self, model: OSGPR) -> int:
+        """``min_new_pairs``, or (None) one more than ``model``'s kernel and noise hyperparameters."""
+        if self.min_new_pairs is not None:
+            return self.min_new_pairs
+        return model.kern.size + model.likelihood.size + 1
+
+    def _optimized(self, model: OSGPR, *, hyperparameters: bool = True) -> OSGPR:
+        """``model`` trained for ``max_iters``; unless ``hyperparameters``, its kernel and noise are held.
+
+        Held means fixed while it trains and freed after: the parameters a caller fixed stay fixed, and
+        one of which a caller fixed only some entries is left as it is.
+        """
+        held = []
+        if not hyperparameters:
+            held = [
+                parameter
+                for part in (model.kern, model.likelihood)
+                for parameter in part.flattened_parameters
+                if not parameter._has_fixes()
+            ]
+        for parameter in held:
+            parameter.fix(warning=False)
+        try:
+            train(model, self.max_iters)
+        finally:
+            for parameter in held:
+                parameter.unfix()
         return model
 
     # ------------------------------------------------------------------ prediction
@@ -389,14 +452,17 @@ class SolarGP:
     def _mixture_options(self, state: _State) -> dict:
         """The keyword arguments of the mixture: rule, ``top_k``, output scale, and the fallback expert.
 
-        Under ``base_fallback`` the base model's log proximity is that of a point at the generation
-        distance under the mixture's metric ``gain W``: ``gain log w_gen`` (``-c`` under
-        ``"local_precision"``).
+        Under ``base_fallback`` the base model's log proximity is that of a point at ``fallback_distance``
+        times the generation distance under the mixture's metric ``gain W``: ``rho^2 gain log w_gen``
+        (``-c rho^2`` under ``"local_precision"``, ``rho = fallback_distance``).
         """
         rule, gain = self._mixture_rule()
         options = {"weighting": rule, "top_k": self.top_k, "output_scale": state.output_scale}
         if self.base_fallback and self.w_gen > 0.0:
-            options.update(fallback=state.base, fallback_log_proximity=gain * np.log(self.w_gen))
+            options.update(
+                fallback=state.base,
+                fallback_log_proximity=self.fallback_distance**2 * gain * np.log(self.w_gen),
+            )
         return options
 
     def _mixture_rule(self) -> tuple[str, float]:
@@ -470,6 +536,14 @@ class SolarGP:
     def num_dropped(self) -> int:
         """Pairs left out of every local model under ``on_cap="drop"``."""
         return self._require_state().num_dropped
+
+    @property
+    def num_unassigned(self) -> int:
+        """Pairs only the base model learned: their new local model had fewer than ``min_new_pairs``.
+
+        With :attr:`num_dropped`, the pairs learned that :attr:`pair_counts` does not count.
+        """
+        return self._require_state().num_unassigned
 
     @property
     def W(self) -> np.ndarray:
