@@ -15,7 +15,7 @@ q0: [0.0, -0.55, 0.75, 1.26]
 trajectory:
   shape: circle
   num_points: 400
-  centre_offset: [-0.075, 0.075, 0.1061]   # the path starts at the neutral hand position
+  center_offset: [-0.075, 0.075, 0.1061]   # the path starts at the neutral hand position
   params: {radius: 0.15, normal: [1.0, 1.0, 0.0]}
 model: {kind: solar, params: {num_inducing: 25, w_gen: 0.975, weighting: nearest, max_iters: 50}}
 loop:

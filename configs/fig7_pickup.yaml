@@ -7,7 +7,7 @@ robot: {kind: baxter, active_joints: [s0, s1, e1, w1]}
 q0: [0.0, -0.55, 0.75, 1.26]
 trajectory:
   shape: setpoints
-  centre_offset: [0.0, 0.0, 0.0]
+  center_offset: [0.0, 0.0, 0.0]
   params:
     goals:
       - [0.0, 0.0, 0.0]

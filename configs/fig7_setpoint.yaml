@@ -8,7 +8,7 @@ robot: {kind: baxter, active_joints: [s0, s1, e1, w1]}
 q0: [0.0, -0.55, 0.75, 1.26]
 trajectory:
   shape: setpoints
-  centre_offset: [0.0, 0.0, 0.0]
+  center_offset: [0.0, 0.0, 0.0]
   params: {goals: [[0.1, -0.1, -0.1]], steps_per_goal: 60}
 model: {kind: solar, params: {num_inducing: 25, w_gen: 0.975, max_iters: 50}}
 loop: {num_init: 25, init_jitter_degrees: 3.0, train_every: 1, num_train_passes: 1, frozen_pass: false}

@@ -8,7 +8,7 @@ q0: [0.3, 0.6, -1.2]
 trajectory:
   shape: helix
   num_points: 100
-  centre_offset: [-0.2, 0.0, 0.2]
+  center_offset: [-0.2, 0.0, 0.2]
   params: {radius: 0.2, height: 0.4, turns: 2.0}
 model: {kind: solar, params: {num_inducing: 30}}
 loop: {num_init: 30, init_jitter_degrees: 5.0, train_every: 10, num_train_passes: 3}

@@ -8,7 +8,7 @@ q0: [0.2, 0.5, 0.5, 0.4, 0.4, 0.3]
 trajectory:
   shape: star
   num_points: 100
-  centre_offset: [0.0, -0.3]          # centre below the start pose: within 0.75 m of the base (reach 1 m)
+  center_offset: [0.0, -0.3]          # center below the start pose: within 0.75 m of the base (reach 1 m)
   params: {radius: 0.3, rotation: 1.5707963267948966}   # first tip up, at the start pose
 model: {kind: solar, params: {num_inducing: 25}}
 loop: {num_init: 30, init_jitter_degrees: 5.0, train_every: 10, num_train_passes: 3}

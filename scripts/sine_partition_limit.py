@@ -1,7 +1,7 @@
 """How well can any local model do on the growing sine? Exact GPs on SolarGP's own partition.
 
 Fig. 3 compares SolarGP with one sparse GP holding as many inducing inputs as all local models together.
-This script takes the partition SolarGP made of the stream (each pair to its nearest centre under W),
+This script takes the partition SolarGP made of the stream (each pair to its nearest center under W),
 fits an exact GP with its own optimised RBF hyperparameters to each part, combines them with SolarGP's
 weighting rules, and prints the RMSE against sin(x) beside SolarGP's and the single models'. Exact
 local GPs are what SolarGP's sparse local models approximate, so their RMSE is the reference for what

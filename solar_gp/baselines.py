@@ -345,7 +345,7 @@ class _LocalState:
 
     @property
     def centers(self) -> np.ndarray:
-        """[K, d] local model centres."""
+        """[K, d] local model centers."""
         return np.array([model.center for model in self.models])
 
 
@@ -361,7 +361,7 @@ class LocalGPR(_StreamingRegressor):
 
     (computed by :func:`solar_gp.local.partition.log_proximity`, as SolarGP computes it)
 
-    or open a new model centred on x when max_k w_k < ``w_gen``; a centre is the mean of the inputs
+    or open a new model centered on x when max_k w_k < ``w_gen``; a center is the mean of the inputs
     its model holds. A model holds at most ``max_points_per_model`` pairs: when a pair would exceed
     the cap, the pair with the least information is dropped, the one (possibly the new pair itself)
     whose input the others explain best, i.e. with the largest diagonal entry of (K + s2 I)^-1, the
@@ -370,7 +370,7 @@ class LocalGPR(_StreamingRegressor):
     Prediction is the normalised w_k-weighted mixture of the local predictions: mean sum_k p_k mu_k and
     variance sum_k p_k (var_k + (mu_k - mean)^2) (:func:`solar_gp.local.mixture.combine`), with
     p_k = w_k / sum_j w_j over the ``num_nearest`` models of largest w_k (all by default), computed from
-    log w_k by :func:`solar_gp.local.mixture.mixture_weights`, so far from every centre the nearest
+    log w_k by :func:`solar_gp.local.mixture.mixture_weights`, so far from every center the nearest
     model dominates instead of 0 / 0. A local GP reverts to its prior mean away from its data, and the
     mixture blends that in: with many small models, a small ``num_nearest`` predicts better.
 
@@ -426,7 +426,7 @@ class LocalGPR(_StreamingRegressor):
 
     @property
     def centers(self) -> np.ndarray:
-        """[K, d] local model centres."""
+        """[K, d] local model centers."""
         self._require_initialized("centers")
         return self._state.centers
 

@@ -135,7 +135,7 @@ def _demo(args: argparse.Namespace) -> int:
     """Stream a growing sine into SolarGP and print what it learned beside single sparse GPs.
 
     sin(x) + noise arrives in batches over an input range that grows batch by batch (the paper's
-    Fig. 3). Prints each local model (centre, pairs, lengthscale, noise), the base model's metric W,
+    Fig. 3). Prints each local model (center, pairs, lengthscale, noise), the base model's metric W,
     and the RMSE against sin(x) over the whole range of SOLAR-GP, Titsias' SGPR fitted on all the data
     and one streaming sparse GP, the single models holding as many inducing inputs as SOLAR-GP's local
     models together.
@@ -158,9 +158,9 @@ def _demo(args: argparse.Namespace) -> int:
         f"SOLAR-GP: {solar.num_models} local models of {config.num_inducing} inducing inputs "
         f"(w_gen {config.w_gen}, weighting '{config.weighting}')"
     )
-    for k, (model, centre, count) in enumerate(zip(solar.local_models, solar.centers, solar.pair_counts)):
+    for k, (model, center, count) in enumerate(zip(solar.local_models, solar.centers, solar.pair_counts)):
         print(
-            f"  model {k}: centre {centre[0]:6.2f}, {count:3d} pairs, lengthscale "
+            f"  model {k}: center {center[0]:6.2f}, {count:3d} pairs, lengthscale "
             f"{model.kern.lengthscale.values[0]:.3f}, noise variance {model.likelihood.variance.item():.2e}"
         )
     print(f"base model lengthscale {solar.base_model.kern.lengthscale.values[0]:.3f} -> W = {solar.W[0]:.4f}")

@@ -463,11 +463,11 @@ def _settings_of(cls: type) -> list[str]:
 
 
 def _check_solar_state(fields: dict) -> None:
-    """The consistency a saved state must have: one centre per local model, dimensions that agree."""
+    """The consistency a saved state must have: one center per local model, dimensions that agree."""
     local, partition, base = fields.get("local"), fields.get("partition"), fields.get("base")
     if isinstance(local, tuple) and isinstance(partition, Partition) and isinstance(base, OSGPR):
         if len(local) != partition.num_models or not local:
-            raise ValueError(f"{len(local)} local models but {partition.num_models} centres")
+            raise ValueError(f"{len(local)} local models but {partition.num_models} centers")
         for model in (base, *local):
             if (model.input_dim, model.output_dim) != (partition.input_dim, base.output_dim):
                 raise ValueError("the models' input and output dimensions do not agree")

@@ -165,7 +165,7 @@ def test_local_gpr_refresh_relearns_the_shared_hyperparameters():
 
 
 @pytest.mark.parametrize("num_nearest", [None, 1, 2])
-def test_local_gpr_prediction_is_finite_far_from_every_centre(num_nearest):
+def test_local_gpr_prediction_is_finite_far_from_every_center(num_nearest):
     model = trained("local_gpr", num_updates=4, num_nearest=num_nearest)
     assert model.num_models >= 2
     mean, var = model.predict(np.array([[-1e3], [1e3]]))

@@ -15,7 +15,7 @@ def small_case(tmp_path):
                 "trajectory": {
                     "shape": "circle",
                     "num_points": 12,
-                    "centre_offset": [-0.1, 0.0],
+                    "center_offset": [-0.1, 0.0],
                     "params": {"radius": 0.1},
                 },
                 "model": {"kind": "solar", "params": {"num_inducing": 10, "max_iters": 10}},
@@ -255,7 +255,7 @@ def test_w_gen_near_one_and_an_unreachable_path_are_warned_about(tmp_path, capsy
                 "trajectory": {
                     "shape": "circle",
                     "num_points": 8,
-                    "centre_offset": [0.0, 0.0],
+                    "center_offset": [0.0, 0.0],
                     "params": {"radius": 0.5},
                 },
                 "model": {"kind": "solar", "params": {"num_inducing": 8, "max_iters": 2, "w_gen": 0.999}},

@@ -212,7 +212,7 @@ def test_mixture_predict_of_one_model_is_its_prediction():
 
 def test_mixture_predict_rejects_a_model_count_mismatch():
     rng = np.random.default_rng(6)
-    with pytest.raises(ValueError, match="got 1 models for 2 centres"):
+    with pytest.raises(ValueError, match="got 1 models for 2 centers"):
         mixture_predict([sparse_gp(rng, 0.0)], np.zeros((2, 2)), np.ones(2), np.zeros((1, 2)))
 
 
@@ -245,6 +245,6 @@ def test_mixture_predict_with_a_fallback_expert_and_an_output_scale():
     p = normalised_rows(np.exp(log_w) / np.hstack([v for _, v in local]))
     mu = np.stack([m for m, _ in local])
     np.testing.assert_allclose(mean, scale * np.einsum("nk,knr->nr", p, mu), rtol=1e-12)
-    assert not np.allclose(mean, scale * expected_mean)  # the fallback's proximity is not a centre's
+    assert not np.allclose(mean, scale * expected_mean)  # the fallback's proximity is not a center's
     with pytest.raises(ValueError, match="fallback_log_proximity"):
         mixture_predict(models, centers, W, X, fallback=fallback, fallback_log_proximity=-np.inf)

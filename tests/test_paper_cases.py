@@ -80,7 +80,7 @@ def test_the_square_passes_through_its_corners():
 
 def test_setpoint_goals_of_the_wrong_dimension_are_refused():
     config = TrajectoryConfig(
-        shape="setpoints", centre_offset=(0.0, 0.0), params={"goals": [[0.1, 0.0, 0.0]]}
+        shape="setpoints", center_offset=(0.0, 0.0), params={"goals": [[0.1, 0.0, 0.0]]}
     )
     with pytest.raises(ValueError, match="list of 2-D offsets"):
         build_waypoints(config, np.zeros(2))

@@ -20,7 +20,7 @@ def test_proximity_matches_eq_11():
     np.testing.assert_allclose(log_proximity(X, centers, W), np.log(expected), rtol=1e-13)
 
 
-def test_log_proximity_distinguishes_far_centres():
+def test_log_proximity_distinguishes_far_centers():
     centers = np.array([[100.0], [200.0]])
     assert np.all(proximity(np.zeros((1, 1)), centers, W1) == 0.0)
     log_w = log_proximity(np.zeros((1, 1)), centers, W1)
@@ -34,8 +34,8 @@ def test_near_pair_joins_and_far_pair_opens():
     np.testing.assert_allclose(part.centers, [[0.25], [3.0]])
 
 
-def test_pairs_are_processed_in_order_with_updated_centres():
-    # 1.4 is 1.4 from the first input but 0.95 from the centre after 0.9 joined: it joins too
+def test_pairs_are_processed_in_order_with_updated_centers():
+    # 1.4 is 1.4 from the first input but 0.95 from the center after 0.9 joined: it joins too
     labels, part = Partition.empty(1).assign([[0.0], [0.9], [1.4]], W1, W_JOIN_WITHIN_ONE)
     np.testing.assert_array_equal(labels, [0, 0, 0])
     np.testing.assert_allclose(part.centers, [[2.3 / 3]], rtol=1e-15)
@@ -48,7 +48,7 @@ def test_pair_joins_the_model_of_largest_proximity():
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_centres_are_running_means_of_their_pairs(seed):
+def test_centers_are_running_means_of_their_pairs(seed):
     rng = np.random.default_rng(seed)
     X = np.concatenate([rng.normal(size=(30, 2)), rng.normal(size=(30, 2)) + 50.0])
     rng.shuffle(X)
@@ -173,6 +173,6 @@ def test_partition_rejects_bad_state(centers, counts, match):
         Partition(centers, counts)
 
 
-def test_proximity_rejects_mismatched_centres():
+def test_proximity_rejects_mismatched_centers():
     with pytest.raises(ValueError, match="centers must have 2 columns"):
         proximity(np.zeros((1, 2)), np.zeros((1, 3)), np.ones(2))

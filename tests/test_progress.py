@@ -32,7 +32,7 @@ def test_loop_progress_follows_the_updates_the_loop_logs():
             "trajectory": {
                 "shape": "circle",
                 "num_points": 12,
-                "centre_offset": [-0.1, 0.0],
+                "center_offset": [-0.1, 0.0],
                 "params": {"radius": 0.1},
             },
             "model": {"kind": "solar", "params": {"num_inducing": 8, "max_iters": 2}},

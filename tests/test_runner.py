@@ -98,8 +98,8 @@ def test_q0_and_offset_must_fit_the_robot():
     with pytest.raises(ValueError, match="q0 must have 3 entries"):
         run_case(TeleopConfig(q0=(0.1, 0.2)), seed=0)
     case = TeleopConfig()
-    with pytest.raises(ValueError, match="centre_offset must have 2 entries"):
-        build_waypoints(replace(case.trajectory, centre_offset=(0.0, 0.0, 0.0)), np.zeros(2))
+    with pytest.raises(ValueError, match="center_offset must have 2 entries"):
+        build_waypoints(replace(case.trajectory, center_offset=(0.0, 0.0, 0.0)), np.zeros(2))
 
 
 def test_sensor_noise_must_be_finite_and_non_negative():

@@ -130,7 +130,7 @@ def small_circle_run(model, **extra):
     """A 3-link arm along a 5 cm circle of 25 waypoints: two training passes at 50 Hz and a frozen one."""
     robot = PlanarArm([0.4, 0.35, 0.25])
     q0 = np.array([0.3, 0.9, 0.9])
-    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
+    waypoints = circle(radius=0.05, center=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
     options = {"q0": q0, "rate_hz": 50.0, "num_init": 15, "min_batch": 5, "num_train_passes": 2, "rng": 0}
     return run_parallel_teleop(model, robot, waypoints, **options, **extra)
 
@@ -212,7 +212,7 @@ def test_a_slow_trainer_within_a_budget_learns_capped_batches_and_every_pair():
     is learned by the end."""
     robot = PlanarArm([0.4, 0.35, 0.25])
     q0 = np.array([0.3, 0.9, 0.9])
-    waypoints = circle(radius=0.05, centre=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
+    waypoints = circle(radius=0.05, center=robot.fk(q0[np.newaxis, :])[0] - [0.05, 0.0], num_points=25)
     model = SolarGP(10, 0.8, max_iters=20, seed=0)
     setup = prepare_run(model, robot, waypoints, **RUN_OPTIONS)
     trainer = Trainer(model, min_batch=5, budget=UpdateBudget(max_pairs=6, seconds=0.02), slowdown=4.0)

@@ -133,7 +133,7 @@ def test_stream_batches_grow_region_by_region_and_scale_exactly():
     config = StreamConfig(
         function="waves",
         domain="disc",
-        centre=(1.0, -1.0),
+        center=(1.0, -1.0),
         start_extent=0.5,
         end_extent=2.0,
         num_batches=4,

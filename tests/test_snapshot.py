@@ -32,7 +32,7 @@ def rbf(input_dim, rng, ard):
 
 
 def local_models(rng, num_models, num_outputs, *, input_dim=3, kernel=None, num_inducing=(4, 9, 6)):
-    """Seeded sparse GPs around different centres, RBF kernels alternately ARD, differing M_k."""
+    """Seeded sparse GPs around different centers, RBF kernels alternately ARD, differing M_k."""
     kernel = kernel or (lambda k: rbf(input_dim, rng, ard=k % 2 == 0))
     models, centers = [], rng.normal(scale=2.0, size=(num_models, input_dim))
     for k in range(num_models):
@@ -56,7 +56,7 @@ def shared_models(num_outputs, kernel="rbf", num_models=7):
 
 
 def first(num_models, num_outputs, kernel="rbf"):
-    """The first ``num_models`` shared models, their centres and W."""
+    """The first ``num_models`` shared models, their centers and W."""
     models, centers, W = shared_models(num_outputs, kernel)
     return models[:num_models], centers[:num_models], W
 
@@ -242,7 +242,7 @@ def test_from_models_rejects_unsupported_models():
     normalized = GPy.models.SparseGPRegression(X, Y, GPy.kern.RBF(3), Z=X[:3], normalizer=True)
     with pytest.raises(ValueError, match="normalizer"):
         PredictorSnapshot.from_models([models[0], normalized], centers, W)
-    with pytest.raises(ValueError, match="one array per centre"):
+    with pytest.raises(ValueError, match="one array per center"):
         PredictorSnapshot.from_models(models, centers[:1], W)
     with pytest.raises(ValueError, match="valid rules are"):
         PredictorSnapshot.from_models(models, centers, W, weighting="mean")

@@ -55,10 +55,10 @@ def assert_same_state(a, b):
 def test_near_pair_joins_and_far_pair_opens_a_model():
     solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, n=25))
-    centre = solar.centers[0].copy()
-    solar.update(np.array([[centre[0] + 1e-3]]), np.array([[0.5, 0.8]]))
+    center = solar.centers[0].copy()
+    solar.update(np.array([[center[0] + 1e-3]]), np.array([[0.5, 0.8]]))
     assert solar.num_models == 1 and solar.pair_counts.tolist() == [26]
-    far = centre + 10.0 / np.sqrt(solar.W)
+    far = center + 10.0 / np.sqrt(solar.W)
     solar.update(far[None, :], np.array([[0.0, 1.0]]))
     assert solar.num_models == 2 and solar.pair_counts.tolist() == [26, 1]
     np.testing.assert_allclose(solar.centers[1], far)
@@ -76,7 +76,7 @@ def test_initialising_a_trained_model_again_needs_reset():
     assert solar.num_models == 1 and solar.pair_counts.tolist() == [25]
 
 
-def test_centres_are_running_means_of_their_pairs():
+def test_centers_are_running_means_of_their_pairs():
     solar = SolarGP(num_inducing=8, w_gen=0.0, max_iters=MAX_ITERS, seed=0)
     X0, Y0 = sine_batch(0.0, 1.0, n=25, seed=1)
     X1, Y1 = sine_batch(0.5, 2.0, n=15, seed=2)

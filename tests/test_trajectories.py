@@ -18,15 +18,15 @@ from solar_gp.robots.trajectories import (
 )
 
 CLOSED_SHAPES = {
-    "circle": lambda centre, num_points, **kw: circle(0.3, centre, num_points, **kw),
-    "pentagon": lambda centre, num_points, **kw: pentagon(0.3, centre, num_points, **kw),
-    "triangle": lambda centre, num_points, **kw: triangle(0.3, centre, num_points, **kw),
-    "star": lambda centre, num_points, **kw: star(0.3, centre, num_points, **kw),
-    "rectangle": lambda centre, num_points, **kw: rectangle(0.4, 0.2, centre, num_points, **kw),
+    "circle": lambda center, num_points, **kw: circle(0.3, center, num_points, **kw),
+    "pentagon": lambda center, num_points, **kw: pentagon(0.3, center, num_points, **kw),
+    "triangle": lambda center, num_points, **kw: triangle(0.3, center, num_points, **kw),
+    "star": lambda center, num_points, **kw: star(0.3, center, num_points, **kw),
+    "rectangle": lambda center, num_points, **kw: rectangle(0.4, 0.2, center, num_points, **kw),
 }
 PLANAR_SHAPES = {
     **CLOSED_SHAPES,
-    "spiral": lambda centre, num_points, **kw: spiral(0.3, centre, num_points, **kw),
+    "spiral": lambda center, num_points, **kw: spiral(0.3, center, num_points, **kw),
 }
 
 
@@ -44,10 +44,10 @@ def rotate(points, angle):
 
 
 @pytest.mark.parametrize("shape", CLOSED_SHAPES.values(), ids=CLOSED_SHAPES.keys())
-@pytest.mark.parametrize("centre", [(0.1, 0.2), (0.1, 0.2, 0.3)])
-def test_closed_shapes_end_where_they_start(shape, centre):
-    points = shape(centre, 61)
-    assert points.shape == (61, len(centre))
+@pytest.mark.parametrize("center", [(0.1, 0.2), (0.1, 0.2, 0.3)])
+def test_closed_shapes_end_where_they_start(shape, center):
+    points = shape(center, 61)
+    assert points.shape == (61, len(center))
     np.testing.assert_allclose(points[-1], points[0], atol=1e-12)
     assert np.all(steps(points) > 1e-3)
 
@@ -144,10 +144,10 @@ def test_spiral_is_evenly_spaced_by_arc_length():
 
 
 def test_helix_has_the_asked_radius_height_and_turns():
-    centre, axis = np.array([0.2, 0.1, 0.5]), np.array([0.0, 0.6, 0.8])
-    points = helix(0.15, 0.4, centre, 201, turns=2.5, normal=axis)
-    along = (points - centre) @ axis
-    radial = points - centre - np.outer(along, axis)
+    center, axis = np.array([0.2, 0.1, 0.5]), np.array([0.0, 0.6, 0.8])
+    points = helix(0.15, 0.4, center, 201, turns=2.5, normal=axis)
+    along = (points - center) @ axis
+    radial = points - center - np.outer(along, axis)
     np.testing.assert_allclose(np.linalg.norm(radial, axis=1), 0.15)
     np.testing.assert_allclose([along[0], along[-1]], [-0.2, 0.2])
     np.testing.assert_allclose(steps(points), steps(points)[0], rtol=1e-9)
@@ -160,10 +160,10 @@ def test_helix_has_the_asked_radius_height_and_turns():
 @pytest.mark.parametrize("shape", PLANAR_SHAPES.values(), ids=PLANAR_SHAPES.keys())
 @pytest.mark.parametrize("normal", [(0.3, -0.5, 0.8), (1.0, 1.0, 0.0), (0.0, 0.0, -2.0)])
 def test_shapes_embed_isometrically_in_the_plane_of_normal(shape, normal):
-    centre = np.array([0.4, -0.1, 0.6])
-    flat, embedded = shape((0.0, 0.0), 40), shape(centre, 40, normal=normal)
+    center = np.array([0.4, -0.1, 0.6])
+    flat, embedded = shape((0.0, 0.0), 40), shape(center, 40, normal=normal)
     unit_normal = np.asarray(normal) / np.linalg.norm(normal)
-    np.testing.assert_allclose((embedded - centre) @ unit_normal, 0.0, atol=1e-12)
+    np.testing.assert_allclose((embedded - center) @ unit_normal, 0.0, atol=1e-12)
     np.testing.assert_allclose(pairwise_distances(embedded), pairwise_distances(flat), atol=1e-12)
 
 
@@ -177,17 +177,17 @@ def test_default_plane_lifts_the_planar_shape(shape):
 @pytest.mark.parametrize("shape", CLOSED_SHAPES.values(), ids=CLOSED_SHAPES.keys())
 @pytest.mark.parametrize("normal", [(0.0, 0.0, 1.0), (0.3, -0.5, 0.8), (0.0, 0.0, -1.0)])
 def test_closed_shapes_run_counterclockwise_about_the_normal(shape, normal):
-    centre = np.array([0.1, 0.0, 0.2])
-    points = shape(centre, 50, normal=normal) - centre
+    center = np.array([0.1, 0.0, 0.2])
+    points = shape(center, 50, normal=normal) - center
     area_vector = 0.5 * np.cross(points[:-1], points[1:]).sum(axis=0)
     assert area_vector @ np.asarray(normal) > 0
 
 
 @pytest.mark.parametrize("shape", PLANAR_SHAPES.values(), ids=PLANAR_SHAPES.keys())
-def test_rotation_turns_the_shape_about_its_centre(shape):
-    centre = np.array([0.3, -0.2])
-    turned = shape(centre, 25, rotation=0.7)
-    np.testing.assert_allclose(turned - centre, rotate(shape(centre, 25) - centre, 0.7), atol=1e-12)
+def test_rotation_turns_the_shape_about_its_center(shape):
+    center = np.array([0.3, -0.2])
+    turned = shape(center, 25, rotation=0.7)
+    np.testing.assert_allclose(turned - center, rotate(shape(center, 25) - center, 0.7), atol=1e-12)
 
 
 def test_setpoints_hold_each_goal():
@@ -217,14 +217,14 @@ def test_registry_covers_every_shape_and_dispatches_by_name():
         "tour",
     }
     np.testing.assert_array_equal(
-        make_trajectory("spiral", radius=0.3, centre=(0.0, 0.0), num_points=20, turns=1.5),
+        make_trajectory("spiral", radius=0.3, center=(0.0, 0.0), num_points=20, turns=1.5),
         spiral(0.3, (0.0, 0.0), 20, turns=1.5),
     )
 
 
 def test_make_trajectory_lists_valid_names():
     with pytest.raises(ValueError, match="unknown trajectory 'hexagon'; valid names: circle, helix"):
-        make_trajectory("hexagon", radius=1.0, centre=(0.0, 0.0))
+        make_trajectory("hexagon", radius=1.0, center=(0.0, 0.0))
 
 
 @pytest.mark.parametrize(
@@ -237,16 +237,16 @@ def test_make_trajectory_lists_valid_names():
         (lambda: triangle(-1.0, (0.0, 0.0)), "radius must be positive"),
         (lambda: star(np.nan, (0.0, 0.0)), "radius must be finite"),
         (lambda: rectangle(0.2, 0.0, (0.0, 0.0)), "height must be positive"),
-        (lambda: circle(0.3, (0.0,)), "centre must have 2 or 3 entries"),
-        (lambda: circle(0.3, (0.0, 0.0, 0.0, 0.0)), "centre must have 2 or 3 entries"),
-        (lambda: circle(0.3, (0.0, np.nan)), "centre contains NaN"),
-        (lambda: circle(0.3, (0.0, 0.0), normal=(0.0, 0.0, 1.0)), "normal applies only to a 3-D centre"),
+        (lambda: circle(0.3, (0.0,)), "center must have 2 or 3 entries"),
+        (lambda: circle(0.3, (0.0, 0.0, 0.0, 0.0)), "center must have 2 or 3 entries"),
+        (lambda: circle(0.3, (0.0, np.nan)), "center contains NaN"),
+        (lambda: circle(0.3, (0.0, 0.0), normal=(0.0, 0.0, 1.0)), "normal applies only to a 3-D center"),
         (lambda: circle(0.3, (0.0, 0.0, 0.0), normal=(0.0, 0.0, 0.0)), "normal must be a finite, non-zero"),
         (lambda: circle(0.3, (0.0, 0.0), rotation=np.inf), "rotation must be finite"),
         (lambda: star(0.3, (0.0, 0.0), inner_radius=0.3), r"inner_radius must lie in \(0, radius"),
         (lambda: spiral(0.3, (0.0, 0.0), start_radius=0.4), r"start_radius must lie in \[0, radius"),
         (lambda: spiral(0.3, (0.0, 0.0), turns=0.0), "turns must be positive"),
-        (lambda: helix(0.3, 0.2, (0.0, 0.0)), "helix needs a 3-D centre"),
+        (lambda: helix(0.3, 0.2, (0.0, 0.0)), "helix needs a 3-D center"),
         (lambda: helix(0.3, -0.2, (0.0, 0.0, 0.0)), "height must be positive"),
         (lambda: setpoints(np.zeros(3)), r"goals must have shape \(K, dim\)"),
         (lambda: setpoints([[0.0, np.nan]]), "goals contains NaN"),
@@ -274,7 +274,7 @@ def test_tour_visits_each_region_in_turn_joined_by_evenly_spaced_transits():
     # closed: the last transit ends one step before the first waypoint, on the straight line
     closing = np.linalg.norm(waypoints[-1] - waypoints[0])
     assert 0 < closing <= loop_step * (1 + 1e-9)
-    assert make_trajectory("tour", centre=(0.1, 0.2), num_points=12, offsets=offsets, radius=0.05).shape == (
+    assert make_trajectory("tour", center=(0.1, 0.2), num_points=12, offsets=offsets, radius=0.05).shape == (
         waypoints.shape
     )
 

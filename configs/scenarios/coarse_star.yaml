@@ -10,6 +10,6 @@ teleop:
   trajectory:
     shape: star
     num_points: 34
-    centre_offset: [-0.2, 0.0]
+    center_offset: [-0.2, 0.0]
     params: {radius: 0.2}
   loop: {num_init: 30, init_jitter_degrees: 5.0, train_every: 10, num_train_passes: 3}

@@ -11,7 +11,7 @@ teleop:
   trajectory:
     shape: pentagon
     num_points: 100
-    centre_offset: [-0.2, 0.0]
+    center_offset: [-0.2, 0.0]
     params: {radius: 0.2}
   loop:
     num_init: 30

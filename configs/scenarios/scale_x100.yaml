@@ -10,7 +10,7 @@ num_inducing: 15
 stream:
   function: arm_fk
   domain: disc
-  centre: [0.3, 1.2]
+  center: [0.3, 1.2]
   start_extent: 0.3
   end_extent: 1.5
   num_batches: 12

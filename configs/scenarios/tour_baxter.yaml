@@ -1,5 +1,5 @@
 # A workspace tour on Baxter's left arm (s0, s1, e1, w1 learned; the other joints at the neutral pose):
-# four regions centred at (0.60, 0.86, 0.26), (0.85, 0.45, 0.05), (0.35, 0.95, -0.15) and
+# four regions centered at (0.60, 0.86, 0.26), (0.85, 0.45, 0.05), (0.35, 0.95, -0.15) and
 # (0.45, 0.60, 0.50) m in the torso frame, from below to above the shoulder; a loop of 6 cm radius at
 # each in the vertical plane facing out along the arm, joined by straight transits at the loops'
 # 2 cm spacing. One training pass (sequential loop), then a frozen pass revisiting all four.
@@ -13,7 +13,7 @@ teleop:
   trajectory:
     shape: tour
     num_points: 20
-    centre_offset: [-0.03, 0.03, 0.0424264]   # the first loop starts at the neutral hand position
+    center_offset: [-0.03, 0.03, 0.0424264]   # the first loop starts at the neutral hand position
     params:
       radius: 0.06
       normal: [1.0, 1.0, 0.0]

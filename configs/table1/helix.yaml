@@ -6,7 +6,7 @@ q0: [0.3, 0.6, -1.2]
 trajectory:
   shape: helix
   num_points: 100
-  centre_offset: [-0.1, 0.0, 0.1]
+  center_offset: [-0.1, 0.0, 0.1]
   params: {radius: 0.1, height: 0.2, turns: 2.0}
 # SolarGP at its defaults (docs/choices.md) with the paper's M for this case.
 model: {kind: solar, params: {num_inducing: 30}}

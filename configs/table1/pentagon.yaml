@@ -6,7 +6,7 @@ q0: [0.3, 0.9, 0.9]
 trajectory:
   shape: pentagon
   num_points: 100
-  centre_offset: [-0.2, 0.0]          # the path starts at the start pose's end effector
+  center_offset: [-0.2, 0.0]          # the path starts at the start pose's end effector
   params: {radius: 0.2}
 # SolarGP at its defaults (docs/choices.md) with the paper's M for this case.
 model: {kind: solar, params: {num_inducing: 25}}

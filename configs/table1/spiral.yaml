@@ -1,11 +1,11 @@
-# Table I, spiral: planar 4-link arm (reach 1.0 m), two-turn spiral out to 0.2 m from its centre.
+# Table I, spiral: planar 4-link arm (reach 1.0 m), two-turn spiral out to 0.2 m from its center.
 name: spiral
 robot: {kind: planar, link_lengths: [0.3, 0.3, 0.2, 0.2]}
 q0: [0.2, 0.7, 0.7, 0.6]
 trajectory:
   shape: spiral
   num_points: 100
-  centre_offset: [0.0, 0.0]
+  center_offset: [0.0, 0.0]
   params: {radius: 0.2, turns: 2.0}
 # SolarGP at its defaults (docs/choices.md) with the paper's M for this case.
 model: {kind: solar, params: {num_inducing: 25}}

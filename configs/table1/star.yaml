@@ -5,7 +5,7 @@ q0: [0.2, 0.5, 0.5, 0.4, 0.4, 0.3]
 trajectory:
   shape: star
   num_points: 100
-  centre_offset: [-0.2, 0.0]
+  center_offset: [-0.2, 0.0]
   params: {radius: 0.2}
 # SolarGP at its defaults (docs/choices.md) with the paper's M for this case.
 model: {kind: solar, params: {num_inducing: 25}}

@@ -6,7 +6,7 @@ q0: [0.3, 0.7, -1.6]
 trajectory:
   shape: triangle
   num_points: 100
-  centre_offset: [0.0, 0.0, 0.2]
+  center_offset: [0.0, 0.0, 0.2]
   params: {radius: 0.2, normal: [0.0, 1.0, 0.0], rotation: 1.5707963267948966}
 # SolarGP at its defaults (docs/choices.md) with the paper's M for this case.
 model: {kind: solar, params: {num_inducing: 30}}

@@ -40,7 +40,7 @@ class PredictLatency:
 
 
 def _random_sparse_gps(rng, num_models, num_inducing, input_dim, num_outputs):
-    """K sparse GPs on random data around random centres; returns (models, centres [K, d], W [d])."""
+    """K sparse GPs on random data around random centers; returns (models, centers [K, d], W [d])."""
     centers = rng.uniform(-2.0, 2.0, size=(num_models, input_dim))
     models = []
     for c in centers:

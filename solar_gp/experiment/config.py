@@ -262,7 +262,7 @@ def _suggestion(name, valid: Iterable[str]) -> str:
 
 
 def _dotted(path: tuple) -> str:
-    """``("trajectory", "centre_offset", 0)`` as ``"trajectory.centre_offset[0]"``."""
+    """``("trajectory", "center_offset", 0)`` as ``"trajectory.center_offset[0]"``."""
     text = ""
     for key in path:
         text += f"[{key}]" if isinstance(key, int) else (f".{key}" if text else str(key))
@@ -298,14 +298,14 @@ class RobotConfig:
 class TrajectoryConfig:
     """The commanded path: a shape of :mod:`solar_gp.robots.trajectories` placed relative to FK(q0).
 
-    ``centre_offset`` is the path centre minus the start pose's end-effector position; ``params`` are
+    ``center_offset`` is the path center minus the start pose's end-effector position; ``params`` are
     the shape's own arguments (radius, width, height, turns, normal, rotation, ...), checked against
     the shape function's signature.
     """
 
     shape: str = "pentagon"
     num_points: int = 100
-    centre_offset: tuple[float, ...] = (-0.2, 0.0)
+    center_offset: tuple[float, ...] = (-0.2, 0.0)
     params: dict[str, Any] = field(default_factory=lambda: {"radius": 0.2})
 
     def __post_init__(self):
@@ -319,7 +319,7 @@ class TrajectoryConfig:
             self.params,
             ("params",),
             what=f"trajectory {self.shape!r}",
-            set_by_config=("centre", "num_points"),
+            set_by_config=("center", "num_points"),
         )
 
 

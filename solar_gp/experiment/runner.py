@@ -61,24 +61,24 @@ def build_robot(config: RobotConfig):
 
 
 def build_waypoints(config: TrajectoryConfig, start: np.ndarray) -> np.ndarray:
-    """[P, d] waypoints of the path, centred at ``start + centre_offset``.
+    """[P, d] waypoints of the path, centered at ``start + center_offset``.
 
-    A shape placed by a centre (circle, pentagon, ...) is centred there, with ``num_points`` waypoints;
+    A shape placed by a center (circle, pentagon, ...) is centered there, with ``num_points`` waypoints;
     ``setpoints``' ``goals`` [K, d] are offsets from there (its own ``steps_per_goal`` sets the length).
     """
-    offset = np.asarray(config.centre_offset, dtype=float)
+    offset = np.asarray(config.center_offset, dtype=float)
     if offset.shape != start.shape:
-        raise ValueError(f"trajectory.centre_offset must have {start.size} entries, got {offset.size}")
-    centre = start + offset
-    if "centre" not in inspect.signature(TRAJECTORIES[config.shape]).parameters:
+        raise ValueError(f"trajectory.center_offset must have {start.size} entries, got {offset.size}")
+    center = start + offset
+    if "center" not in inspect.signature(TRAJECTORIES[config.shape]).parameters:
         params = dict(config.params)
         goals = np.asarray(params.pop("goals", ()), dtype=float)
         if goals.ndim != 2 or goals.shape[1:] != start.shape:
             raise ValueError(
                 f"trajectory.params.goals must be a list of {start.size}-D offsets, got {goals.tolist()}"
             )
-        return make_trajectory(config.shape, goals=centre + goals, **params)
-    return make_trajectory(config.shape, centre=centre, num_points=config.num_points, **config.params)
+        return make_trajectory(config.shape, goals=center + goals, **params)
+    return make_trajectory(config.shape, center=center, num_points=config.num_points, **config.params)
 
 
 def case_waypoints(config: TeleopConfig) -> np.ndarray:

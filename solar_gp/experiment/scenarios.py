@@ -128,14 +128,14 @@ class StreamConfig:
 
     The domain's extent grows linearly from ``start_extent`` to ``end_extent`` over the batches: batch 0
     is drawn uniformly from the domain of extent ``start_extent``, batch i > 0 uniformly from the shell
-    the i-th growth added (an ``interval`` grows to the right of ``centre``; a ``disc`` or ``ball`` grows
+    the i-th growth added (an ``interval`` grows to the right of ``center``; a ``disc`` or ``ball`` grows
     in radius about it). Outputs are ``output_scale * (f(x) + noise * N(0, 1))``; the test set is
     ``num_test`` inputs uniform over the final domain, with noise-free outputs.
     """
 
     function: str = "sine"
     domain: Literal["interval", "disc", "ball"] = "interval"
-    centre: tuple[float, ...] | None = None  # None: the origin
+    center: tuple[float, ...] | None = None  # None: the origin
     start_extent: float = 2.5
     end_extent: float = 32.5
     num_batches: int = 40
@@ -156,8 +156,8 @@ class StreamConfig:
                 f"stream.function {self.function!r} takes {takes} inputs; domain {self.domain!r} is "
                 f"{self.input_dim}-D"
             )
-        if self.centre is not None and len(self.centre) != self.input_dim:
-            raise ValueError(f"stream.centre must have {self.input_dim} entries, got {len(self.centre)}")
+        if self.center is not None and len(self.center) != self.input_dim:
+            raise ValueError(f"stream.center must have {self.input_dim} entries, got {len(self.center)}")
         if not 0 < self.start_extent <= self.end_extent:
             raise ValueError(
                 "stream extents need 0 < start_extent <= end_extent, "
@@ -315,14 +315,14 @@ def stream_test_set(config: StreamConfig, seed: int) -> tuple[np.ndarray, np.nda
 
 
 def _sample_shell(config: StreamConfig, inner: float, outer: float, n: int, rng) -> np.ndarray:
-    """[n, d] inputs uniform between extents ``inner`` and ``outer`` of the domain about its centre."""
+    """[n, d] inputs uniform between extents ``inner`` and ``outer`` of the domain about its center."""
     d = config.input_dim
-    centre = np.zeros(d) if config.centre is None else np.asarray(config.centre, dtype=float)
+    center = np.zeros(d) if config.center is None else np.asarray(config.center, dtype=float)
     if config.domain == "interval":
-        return centre + rng.uniform(inner, outer, (n, 1))
+        return center + rng.uniform(inner, outer, (n, 1))
     radius = (inner**d + rng.uniform(size=(n, 1)) * (outer**d - inner**d)) ** (1.0 / d)
     directions = rng.standard_normal((n, d))
-    return centre + radius * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    return center + radius * directions / np.linalg.norm(directions, axis=1, keepdims=True)
 
 
 def _stream_figures(model, predict, X_test, F_test, seconds: list[float]) -> dict:

@@ -53,7 +53,7 @@ def next_inducing_inputs(
 
 
 def generation_radius(W: np.ndarray, w_gen: float) -> np.ndarray:
-    """[d] ``rho_j = d_gen / sqrt(W_j)``: how far along dimension j a pair may lie from a centre and join it.
+    """[d] ``rho_j = d_gen / sqrt(W_j)``: how far along dimension j a pair may lie from a center and join it.
 
     :param W: [d] the diagonal of the metric of eq. (11).
     :param w_gen: the threshold of eq. (11), in (0, 1].
@@ -62,7 +62,7 @@ def generation_radius(W: np.ndarray, w_gen: float) -> np.ndarray:
 
 
 def within_generation_distance(points: np.ndarray, X: np.ndarray, W: np.ndarray, w_gen: float) -> np.ndarray:
-    """[P] whether each point would join a model centred on some row of X (eq. 11: ``w >= w_gen``).
+    """[P] whether each point would join a model centered on some row of X (eq. 11: ``w >= w_gen``).
 
     :param points: [P, d].
     :param X: [N, d].

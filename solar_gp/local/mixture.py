@@ -23,7 +23,7 @@ Rules (``WEIGHTING_RULES``):
     published rule it has no hard cut-off, so the combined prediction is continuous in ``x``.
 
 All rules are computed from ``log w_k`` with a log-sum-exp normalisation, so queries far from every
-centre (where each ``w_k`` underflows to ``0``) still get well-defined weights. Models tied with the
+center (where each ``w_k`` underflows to ``0``) still get well-defined weights. Models tied with the
 k-th largest are kept by the restricted rules.
 """
 
@@ -112,21 +112,21 @@ def mixture_predict(
     ``combine`` that :class:`~solar_gp.local.snapshot.PredictorSnapshot` reproduces quickly.
 
     :param models: K GPy models with Gaussian likelihoods (``predict`` includes the noise variance)
-    :param centers: model centres, ``[K, d]``
+    :param centers: model centers, ``[K, d]``
     :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
     :param X: queries, ``[N, d]``
     :param weighting: one of ``WEIGHTING_RULES``
     :param top_k: see :func:`mixture_weights`
     :param output_scale: ``s``: the models predict ``y / s``; means are multiplied by ``s`` and
         variances by ``s**2`` before they are weighted
-    :param fallback: one more model, an expert with no centre whose log proximity is
+    :param fallback: one more model, an expert with no center whose log proximity is
         ``fallback_log_proximity`` at every query
     :param fallback_log_proximity: a finite number, required with ``fallback``
     :returns: ``(mean, var)``, each ``[N, R]``
     """
     log_w = log_proximity(X, centers, W)  # [N, K]
     if log_w.shape[1] != len(models):
-        raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centres")
+        raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centers")
     models = list(models)
     if fallback is not None:
         log_w = np.hstack([log_w, np.full((log_w.shape[0], 1), _check_log_proximity(fallback_log_proximity))])

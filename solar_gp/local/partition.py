@@ -1,8 +1,8 @@
 """Partitioning of the input space into local models: the distance metric of eq. (11) and the w_gen rule.
 
-A local model k is described by its centre ``c_k`` (the mean of the inputs assigned to it) and the
+A local model k is described by its center ``c_k`` (the mean of the inputs assigned to it) and the
 number of inputs it has received. A new input joins the model it is closest to under eq. (11) when that
-proximity reaches the threshold ``w_gen``; otherwise it opens a new model centred on itself.
+proximity reaches the threshold ``w_gen``; otherwise it opens a new model centered on itself.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def log_proximity(X, centers, W):
     to ``0`` in linear space.
 
     :param X: inputs, ``[N, d]``
-    :param centers: model centres, ``[K, d]``
+    :param centers: model centers, ``[K, d]``
     :param W: the diagonal of the metric ``W`` (``1 / lengthscale**2`` of the base model), ``[d]``
     :returns: log proximities, ``[N, K]``
     """
@@ -41,7 +41,7 @@ def proximity(X, centers, W):
     """Proximity of eq. (11), ``w_k = exp(-1/2 (x - c_k)' W (x - c_k))``.
 
     :param X: inputs, ``[N, d]``
-    :param centers: model centres, ``[K, d]``
+    :param centers: model centers, ``[K, d]``
     :param W: the diagonal of the metric ``W``, ``[d]``
     :returns: proximities in ``[0, 1]``, ``[N, K]``
     """
@@ -50,9 +50,9 @@ def proximity(X, centers, W):
 
 @dataclass(frozen=True, eq=False)
 class Partition:
-    """The centres and sizes of the local models; immutable (read-only copies of the arrays given).
+    """The centers and sizes of the local models; immutable (read-only copies of the arrays given).
 
-    :param centers: model centres, the running means of their inputs, ``[K, d]``
+    :param centers: model centers, the running means of their inputs, ``[K, d]``
     :param counts: number of inputs assigned to each model, ``[K]``
     """
 
@@ -99,7 +99,7 @@ class Partition:
         """Assign inputs to local models in order, opening models by the w_gen rule.
 
         Each input joins the model of largest proximity (eq. (11)) if that proximity is at least
-        ``w_gen``, and otherwise opens a new model centred on it. After each addition the model's centre
+        ``w_gen``, and otherwise opens a new model centered on it. After each addition the model's center
         is updated to the running mean of its inputs. ``w_gen = 0`` keeps a single model; ``w_gen = 1``
         opens a model for nearly every input. ``self`` is left unchanged, so a caller can discard the
         result if training on it fails.

@@ -1,7 +1,7 @@
 """``PredictorSnapshot``: a frozen predictor over all local models at once, in batched numpy.
 
 The trainer side builds a snapshot from its K local sparse GPs after each update; the predictor side
-calls ``snapshot.predict`` at control rate. A snapshot holds only what prediction needs (centres, the
+calls ``snapshot.predict`` at control rate. A snapshot holds only what prediction needs (centers, the
 metric ``W``, inducing inputs, Woodbury vectors and matrices, kernel and noise hyperparameters), as
 read-only numpy arrays, so it can be handed to another thread or process atomically.
 
@@ -60,7 +60,7 @@ class PredictorSnapshot:
     several threads; the buffers are not part of the pickled state. GPy kernels cache their results and
     are not thread-safe, so a snapshot that is not numpy-only should be used from one thread at a time.
 
-    :param centers: model centres, ``[K, d]``
+    :param centers: model centers, ``[K, d]``
     :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
     :param Z: inducing inputs of each model, K arrays ``[M_k, d]``
     :param woodbury_vector: K arrays ``[M_k, R]``
@@ -69,7 +69,7 @@ class PredictorSnapshot:
     :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
-    :param fallback_log_proximity: None, or a finite number: then there is one model more than centres,
+    :param fallback_log_proximity: None, or a finite number: then there is one model more than centers,
         the last, a fallback expert whose log proximity is this number at every query
     """
 
@@ -148,7 +148,7 @@ class PredictorSnapshot:
         :param models: K models exposing ``Z``, ``kern``, ``likelihood`` and a ``posterior`` with
             ``woodbury_vector`` ``[M_k, R]`` and ``woodbury_inv`` ``[M_k, M_k]`` (e.g.
             ``GPy.models.SparseGPRegression`` or ``OSGPR``), without normalizer or mean function
-        :param centers: model centres, ``[K, d]``
+        :param centers: model centers, ``[K, d]``
         :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
         :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
         :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
@@ -247,7 +247,7 @@ class PredictorSnapshot:
 
     @property
     def centers(self):
-        """Model centres, ``[K, d]``."""
+        """Model centers, ``[K, d]``."""
         return self._centers
 
     @property
@@ -414,7 +414,7 @@ def _check_posteriors(Z, woodbury_vector, woodbury_inv, num_models, input_dim):
         raise ValueError("a snapshot needs at least one model")
     if not len(Z) == len(woodbury_vector) == len(woodbury_inv) == num_models:
         raise ValueError(
-            "Z, woodbury_vector and woodbury_inv must hold one array per centre, plus one for a fallback"
+            "Z, woodbury_vector and woodbury_inv must hold one array per center, plus one for a fallback"
             f" expert ({num_models} in all)"
         )
     num_outputs = woodbury_vector[0].shape[-1]

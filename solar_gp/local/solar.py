@@ -71,7 +71,7 @@ class SolarGP:
     :param weighting: mixture rule: ``"local_precision"`` or one of
         :data:`solar_gp.local.mixture.WEIGHTING_RULES`. ``"local_precision"`` is ``"precision"``
         (``w_k / V_k``) with proximity in units of the generation distance ``d_gen``:
-        ``p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from centre k, that is
+        ``p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from center k, that is
         ``w_k^g / V_k`` with ``g = c / (-log w_gen)``, ``c = LOCAL_PRECISION_SHARPNESS``.
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
@@ -382,7 +382,7 @@ class SolarGP:
         return PredictorSnapshot.from_models(*self._mixture_models(state), **self._mixture_options(state))
 
     def _mixture_models(self, state: _State) -> tuple[tuple[OSGPR, ...], np.ndarray, np.ndarray]:
-        """The local models, their centres and the metric ``gain W`` the mixture weighs them with."""
+        """The local models, their centers and the metric ``gain W`` the mixture weighs them with."""
         _, gain = self._mixture_rule()
         return state.local, state.partition.centers, gain * self.W
 
@@ -453,7 +453,7 @@ class SolarGP:
 
     @property
     def centers(self) -> np.ndarray:
-        """[K, d] centres of the local models: running means of their pairs."""
+        """[K, d] centers of the local models: running means of their pairs."""
         return self._require_state().partition.centers
 
     @property

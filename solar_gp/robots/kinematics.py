@@ -90,7 +90,7 @@ class Arm(abc.ABC):
 
     @property
     def base_origin(self) -> NDArray[np.float64]:
-        """Position of the base origin, the centre of the reachable ball, ``[workspace_dim]`` [m]."""
+        """Position of the base origin, the center of the reachable ball, ``[workspace_dim]`` [m]."""
         return np.zeros(self.workspace_dim)
 
     def beyond_reach(self, positions: ArrayLike) -> NDArray[np.bool_]:

@@ -1,10 +1,10 @@
 """Commanded end-effector paths: the tester's waypoints (paper, Sec. III "5) Tester", Table I, Fig. 7).
 
 Every function returns a ``num_points x dim`` array of waypoints, evenly spaced along the path (by arc
-length). Planar shapes live in 2-D when ``centre`` has 2 entries; with a 3-D ``centre`` they lie in the
-plane through ``centre`` perpendicular to ``normal`` (default +z). That plane's in-plane axes ``(u, v)``
+length). Planar shapes live in 2-D when ``center`` has 2 entries; with a 3-D ``center`` they lie in the
+plane through ``center`` perpendicular to ``normal`` (default +z). That plane's in-plane axes ``(u, v)``
 are the images of ``(x, y)`` under the shortest rotation taking +z to ``normal``, so for ``normal = +z``
-the 3-D shape is the 2-D one lifted to height ``centre[2]``. ``rotation`` turns a shape about ``centre``
+the 3-D shape is the 2-D one lifted to height ``center[2]``. ``rotation`` turns a shape about ``center``
 within its plane; shapes run counterclockwise about ``normal``.
 
 Closed shapes (circle, pentagon, triangle, star, rectangle) end where they start by default (last point
@@ -40,27 +40,27 @@ _SPIRAL_SAMPLES_PER_POINT = 64
 
 def circle(
     radius: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     normal: ArrayLike | None = None,
     rotation: float = 0.0,
     endpoint: bool = True,
 ) -> NDArray[np.float64]:
-    """A circle of ``radius`` about ``centre``, starting at polar angle ``rotation``.
+    """A circle of ``radius`` about ``center``, starting at polar angle ``rotation``.
 
-    :returns: ``num_points x len(centre)`` waypoints.
+    :returns: ``num_points x len(center)`` waypoints.
     """
     _check_positive(radius, "radius")
     angles = _check_finite(rotation, "rotation") + np.linspace(
         0.0, 2 * np.pi, _check_num_points(num_points), endpoint=endpoint
     )
-    return _embed(radius * np.column_stack([np.cos(angles), np.sin(angles)]), centre, normal)
+    return _embed(radius * np.column_stack([np.cos(angles), np.sin(angles)]), center, normal)
 
 
 def pentagon(
     radius: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     normal: ArrayLike | None = None,
@@ -71,14 +71,14 @@ def pentagon(
 
     Vertices are waypoints when ``num_points - 1`` is a multiple of 5 (``endpoint=True``).
 
-    :returns: ``num_points x len(centre)`` waypoints.
+    :returns: ``num_points x len(center)`` waypoints.
     """
-    return _closed_polyline(_regular_polygon(5, radius, rotation), centre, num_points, normal, endpoint)
+    return _closed_polyline(_regular_polygon(5, radius, rotation), center, num_points, normal, endpoint)
 
 
 def triangle(
     radius: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     normal: ArrayLike | None = None,
@@ -87,14 +87,14 @@ def triangle(
 ) -> NDArray[np.float64]:
     """An equilateral triangle of circumradius ``radius`` (side ``sqrt(3) radius``).
 
-    :returns: ``num_points x len(centre)`` waypoints.
+    :returns: ``num_points x len(center)`` waypoints.
     """
-    return _closed_polyline(_regular_polygon(3, radius, rotation), centre, num_points, normal, endpoint)
+    return _closed_polyline(_regular_polygon(3, radius, rotation), center, num_points, normal, endpoint)
 
 
 def star(
     radius: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     inner_radius: float | None = None,
@@ -104,9 +104,9 @@ def star(
 ) -> NDArray[np.float64]:
     """The outline of a 5-pointed star: tips at ``radius``, inner corners at ``inner_radius``.
 
-    :param inner_radius: distance of the inner corners from ``centre``, in ``(0, radius)``; by default
+    :param inner_radius: distance of the inner corners from ``center``, in ``(0, radius)``; by default
         ``radius * cos(72 deg) / cos(36 deg)``, the outline of a regular pentagram.
-    :returns: ``num_points x len(centre)`` waypoints, starting at the tip at polar angle ``rotation``.
+    :returns: ``num_points x len(center)`` waypoints, starting at the tip at polar angle ``rotation``.
     """
     _check_positive(radius, "radius")
     if inner_radius is None:
@@ -116,13 +116,13 @@ def star(
     angles = _check_finite(rotation, "rotation") + np.arange(11) * np.pi / 5
     radii = np.where(np.arange(11) % 2 == 0, radius, inner_radius)
     vertices = radii[:, np.newaxis] * np.column_stack([np.cos(angles), np.sin(angles)])
-    return _closed_polyline(vertices, centre, num_points, normal, endpoint)
+    return _closed_polyline(vertices, center, num_points, normal, endpoint)
 
 
 def rectangle(
     width: float,
     height: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     normal: ArrayLike | None = None,
@@ -131,18 +131,18 @@ def rectangle(
 ) -> NDArray[np.float64]:
     """A ``width x height`` rectangle (width along ``u`` before ``rotation``), from its ``(-u, -v)`` corner.
 
-    :returns: ``num_points x len(centre)`` waypoints.
+    :returns: ``num_points x len(center)`` waypoints.
     """
     _check_positive(width, "width")
     _check_positive(height, "height")
     corners = 0.5 * np.array([[-width, -height], [width, -height], [width, height], [-width, height]])
     vertices = np.vstack([corners, corners[:1]]) @ _rotation_2d(_check_finite(rotation, "rotation")).T
-    return _closed_polyline(vertices, centre, num_points, normal, endpoint)
+    return _closed_polyline(vertices, center, num_points, normal, endpoint)
 
 
 def spiral(
     radius: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     turns: float = 2.0,
@@ -152,7 +152,7 @@ def spiral(
 ) -> NDArray[np.float64]:
     """An Archimedean spiral growing from ``start_radius`` to ``radius`` over ``turns`` turns (open path).
 
-    :returns: ``num_points x len(centre)`` waypoints, evenly spaced by arc length.
+    :returns: ``num_points x len(center)`` waypoints, evenly spaced by arc length.
     """
     _check_positive(radius, "radius")
     _check_positive(turns, "turns")
@@ -163,13 +163,13 @@ def spiral(
     radii = start_radius + (radius - start_radius) * sweep / sweep[-1]
     angles = _check_finite(rotation, "rotation") + sweep
     dense = radii[:, np.newaxis] * np.column_stack([np.cos(angles), np.sin(angles)])
-    return _embed(_resample_by_arc_length(dense, num_points, endpoint=True), centre, normal)
+    return _embed(_resample_by_arc_length(dense, num_points, endpoint=True), center, normal)
 
 
 def helix(
     radius: float,
     height: float,
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 100,
     *,
     turns: float = 2.0,
@@ -178,20 +178,20 @@ def helix(
 ) -> NDArray[np.float64]:
     """A circular helix of ``radius`` rising ``height`` along ``normal`` (its axis) over ``turns`` turns.
 
-    The axis passes through the 3-D ``centre``, the midpoint of the helix: it runs from
-    ``centre - height/2 normal`` to ``centre + height/2 normal`` (open path).
+    The axis passes through the 3-D ``center``, the midpoint of the helix: it runs from
+    ``center - height/2 normal`` to ``center + height/2 normal`` (open path).
 
     :returns: ``num_points x 3`` waypoints.
     """
     _check_positive(radius, "radius")
     _check_positive(height, "height")
     _check_positive(turns, "turns")
-    centre = _as_centre(centre)
-    if centre.size != 3:
-        raise ValueError(f"helix needs a 3-D centre, got {centre.size} entries")
+    center = _as_center(center)
+    if center.size != 3:
+        raise ValueError(f"helix needs a 3-D center, got {center.size} entries")
     fraction = np.linspace(0.0, 1.0, _check_num_points(num_points))
     angles = _check_finite(rotation, "rotation") + 2 * np.pi * turns * fraction
-    circle_part = _embed(radius * np.column_stack([np.cos(angles), np.sin(angles)]), centre, normal)
+    circle_part = _embed(radius * np.column_stack([np.cos(angles), np.sin(angles)]), center, normal)
     return circle_part + np.outer(height * (fraction - 0.5), _plane_basis(normal)[2])
 
 
@@ -222,7 +222,7 @@ def setpoints(goals: ArrayLike, steps_per_goal: int = 1, *, interpolate: bool = 
 
 
 def tour(
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int = 40,
     *,
     offsets: ArrayLike,
@@ -232,30 +232,30 @@ def tour(
 ) -> NDArray[np.float64]:
     """A workspace tour: the sub-path ``shape`` at each region in turn, joined by straight transits.
 
-    Region ``k`` is centred at ``centre + offsets[k]``; its sub-path is ``make_trajectory(shape,
-    centre=..., num_points=num_points, **shape_params)`` (a small loop, say). Consecutive sub-paths are
+    Region ``k`` is centered at ``center + offsets[k]``; its sub-path is ``make_trajectory(shape,
+    center=..., num_points=num_points, **shape_params)`` (a small loop, say). Consecutive sub-paths are
     joined by a straight segment from the last waypoint of one to the first of the next, with waypoints
     as far apart as the sub-paths' mean step, so the whole tour has about one spacing.
 
-    :param centre: [d] the first region's centre (d = 2 or 3).
+    :param center: [d] the first region's center (d = 2 or 3).
     :param num_points: waypoints of each region's sub-path.
-    :param offsets: [K, d] region centres relative to ``centre``; the first is usually zero.
+    :param offsets: [K, d] region centers relative to ``center``; the first is usually zero.
     :param shape: a name of :data:`TRAJECTORIES` other than ``"tour"`` and ``"setpoints"``.
     :param closed: add a transit from the last region back to the first, so the tour can be looped.
     :param shape_params: the sub-path's own arguments (``radius``, ``normal``, ``rotation``, ...).
     :returns: ``num_waypoints x d`` waypoints: sub-path 0, transit, sub-path 1, ... (, transit back).
     """
-    centre = _as_centre(centre)
+    center = _as_center(center)
     offsets = np.asarray(offsets, dtype=float)
-    if offsets.ndim != 2 or offsets.shape[0] == 0 or offsets.shape[1] != centre.size:
-        raise ValueError(f"offsets must have shape (K, {centre.size}) with K >= 1, got {offsets.shape}")
+    if offsets.ndim != 2 or offsets.shape[0] == 0 or offsets.shape[1] != center.size:
+        raise ValueError(f"offsets must have shape (K, {center.size}) with K >= 1, got {offsets.shape}")
     if not np.all(np.isfinite(offsets)):
         raise ValueError("offsets contains NaN or infinite values")
     if shape in ("tour", "setpoints") or shape not in TRAJECTORIES:
         valid = sorted(set(TRAJECTORIES) - {"tour", "setpoints"})
         raise ValueError(f"shape must be one of {', '.join(valid)}, got {shape!r}")
     regions = [
-        TRAJECTORIES[shape](centre=centre + offset, num_points=num_points, **shape_params)
+        TRAJECTORIES[shape](center=center + offset, num_points=num_points, **shape_params)
         for offset in offsets
     ]
     step = np.mean([np.linalg.norm(np.diff(region, axis=0), axis=1).mean() for region in regions])
@@ -314,13 +314,13 @@ def _check_num_points(num_points: int) -> int:
     return as_count(num_points, "num_points", 2)
 
 
-def _as_centre(centre: ArrayLike) -> NDArray[np.float64]:
-    centre = np.asarray(centre, dtype=float)
-    if centre.shape not in ((2,), (3,)):
-        raise ValueError(f"centre must have 2 or 3 entries, got shape {centre.shape}")
-    if not np.all(np.isfinite(centre)):
-        raise ValueError("centre contains NaN or infinite values")
-    return centre
+def _as_center(center: ArrayLike) -> NDArray[np.float64]:
+    center = np.asarray(center, dtype=float)
+    if center.shape not in ((2,), (3,)):
+        raise ValueError(f"center must have 2 or 3 entries, got shape {center.shape}")
+    if not np.all(np.isfinite(center)):
+        raise ValueError("center contains NaN or infinite values")
+    return center
 
 
 def _rotation_2d(angle: float) -> NDArray[np.float64]:
@@ -343,14 +343,14 @@ def _plane_basis(normal: ArrayLike | None) -> NDArray[np.float64]:
     return rotation.T
 
 
-def _embed(points: NDArray[np.float64], centre: ArrayLike, normal: ArrayLike | None) -> NDArray[np.float64]:
-    """Place in-plane points ``N x 2`` about ``centre``: as they are in 2-D, on the plane in 3-D."""
-    centre = _as_centre(centre)
-    if centre.size == 2:
+def _embed(points: NDArray[np.float64], center: ArrayLike, normal: ArrayLike | None) -> NDArray[np.float64]:
+    """Place in-plane points ``N x 2`` about ``center``: as they are in 2-D, on the plane in 3-D."""
+    center = _as_center(center)
+    if center.size == 2:
         if normal is not None:
-            raise ValueError("normal applies only to a 3-D centre")
-        return centre + points
-    return centre + points @ _plane_basis(normal)[:2]
+            raise ValueError("normal applies only to a 3-D center")
+        return center + points
+    return center + points @ _plane_basis(normal)[:2]
 
 
 def _regular_polygon(num_sides: int, radius: float, rotation: float) -> NDArray[np.float64]:
@@ -362,13 +362,13 @@ def _regular_polygon(num_sides: int, radius: float, rotation: float) -> NDArray[
 
 def _closed_polyline(
     vertices: NDArray[np.float64],
-    centre: ArrayLike,
+    center: ArrayLike,
     num_points: int,
     normal: ArrayLike | None,
     endpoint: bool,
 ) -> NDArray[np.float64]:
     resampled = _resample_by_arc_length(vertices, _check_num_points(num_points), endpoint=endpoint)
-    return _embed(resampled, centre, normal)
+    return _embed(resampled, center, normal)
 
 
 def _resample_by_arc_length(

@@ -101,7 +101,7 @@ class TrainerNode(Node):
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
         self._init_pairs: list[tuple[np.ndarray, np.ndarray]] = []
         self._last_q: np.ndarray | None = None
-        self._babble_centre: np.ndarray | None = None
+        self._babble_center: np.ndarray | None = None
         self._published = None
         self._reports_seen = 0
         self.counts = dict.fromkeys(
@@ -141,8 +141,8 @@ class TrainerNode(Node):
         q = self._measurement(message, "joint_states", joints_from_message, self.settings.joint_names)
         if q is None:
             return
-        if self._babble_centre is None:
-            self._babble_centre = q
+        if self._babble_center is None:
+            self._babble_center = q
         pair = self._pairer.add_joints(stamp_nanoseconds(message.header.stamp), q)
         if pair is not None:
             self._learn(*pair)
@@ -264,10 +264,10 @@ class TrainerNode(Node):
 
     def _babble(self) -> None:
         """Command one pose jittered about the first measured pose (until the model is initialised)."""
-        if self._babble_centre is None or self.model is not None or not self.learning:
+        if self._babble_center is None or self.model is not None or not self.learning:
             return
         s = self.settings
-        q = self.robot.jitter(self._babble_centre, 1, s.init_jitter_degrees, self._rng)[0]
+        q = self.robot.jitter(self._babble_center, 1, s.init_jitter_degrees, self._rng)[0]
         q = np.clip(q, s.joint_limits[:, 0], s.joint_limits[:, 1])
         self._command_publisher.publish(
             joint_state_message(s.joint_names, q, self.get_clock().now().nanoseconds)
