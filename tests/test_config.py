@@ -2,6 +2,7 @@
 
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,7 @@ from solar_gp.experiment.config import (
     parse_grid,
     to_mapping,
 )
+from solar_gp.experiment.scenarios import ScenarioConfig
 
 
 @dataclass(frozen=True)
@@ -128,6 +130,27 @@ def test_unknown_keys_suggest_the_nearest_valid_one():
         from_mapping(TeleopConfig, {"model": {"kind": "sollar"}})
     with pytest.raises(ConfigError, match=r"unknown trajectory shape 'hexagon'"):
         from_mapping(TeleopConfig, {"trajectory": {"shape": "hexagon"}})
+
+
+@pytest.mark.parametrize(
+    "case, old, new, section",
+    [
+        ("table1/pentagon.yaml", "centre_offset", "center_offset", "trajectory"),
+        ("scenarios/scale_x1.yaml", "centre", "center", "stream"),
+    ],
+)
+def test_an_old_british_key_is_located_and_the_american_one_suggested(tmp_path, case, old, new, section):
+    text = (Path(__file__).resolve().parent.parent / "configs" / case).read_text()
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if row.lstrip().startswith(f"{new}:"))
+    path = tmp_path / "old.yaml"
+    path.write_text(text.replace(f"{new}:", f"{old}:"))
+    cls = ScenarioConfig if case.startswith("scenarios/") else TeleopConfig
+    with pytest.raises(ConfigError) as info:
+        load_config(cls, path)
+    assert (info.value.file, info.value.line) == (path, line)
+    assert str(info.value).startswith(
+        f"{path}, line {line}: unknown key(s) [{old!r}] in {section} (did you mean {new!r}?)"
+    )
 
 
 def test_model_params_are_checked_against_the_model_class():
