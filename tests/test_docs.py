@@ -1,11 +1,19 @@
-"""The documentation: ``mkdocs build --strict`` succeeds, and every Python example in it runs.
+"""The documentation: ``mkdocs build --strict`` succeeds, every Python example in it runs, every code
+object and repository path it names exists.
 
 Each ```python block of README.md and docs/*.md is executed; the blocks of one file run in order in
-one namespace, as a reader would type them, so an example that drifts from the code fails here.
+one namespace, as a reader would type them, so an example that drifts from the code fails here. Each
+backticked dotted name ``solar_gp.…`` is imported (its module) and looked up (the rest), each
+backticked repository path is looked for on disk, and each equation section of docs/maths.md names the
+code that implements it.
 """
 
 import argparse
 import dataclasses
+import functools
+import importlib
+import inspect
+import pkgutil
 import re
 import subprocess
 import sys
@@ -16,18 +24,158 @@ import matplotlib
 import numpy as np
 import pytest
 
+import solar_gp
 from solar_gp import cli
 from solar_gp.experiment.config import TeleopConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 PYTHON_BLOCK = re.compile(r"^```python\n(.*?)^```$", re.MULTILINE | re.DOTALL)
+FENCED_BLOCK = re.compile(r"^```.*?^```$", re.MULTILINE | re.DOTALL)
+CODE_SPAN = re.compile(r"`([^`\n]+)`")
+DOTTED_NAME = re.compile(r"(?<![\w./])solar_gp(?:\.\w+)+")
+# Directories of the repository whose paths the pages name; results/ is written by runs, not kept.
+REPOSITORY_DIRS = ("solar_gp", "configs", "scripts", "experiments", "tests", "docs")
+CLASS_ATTRIBUTE = re.compile(r"(?<![\w.])([A-Z]\w*)\.(\w+)")
+LOCAL_VARIABLES = re.compile(
+    r"local variables?\s+((?:`\w+`(?:,\s+|\s+and\s+)?)+)\s*of\s+`(solar_gp(?:\.\w+)+)`"
+)
 
 
 def python_blocks(path: Path) -> list[tuple[int, str]]:
     """``(line, code)`` of every ```python block of the Markdown file ``path``."""
     text = path.read_text()
     return [(text.count("\n", 0, match.start()) + 2, match.group(1)) for match in PYTHON_BLOCK.finditer(text)]
+
+
+def code_spans(path: Path) -> list[tuple[int, str]]:
+    """``(line, text)`` of every inline code span of the Markdown file ``path`` outside fenced blocks."""
+    text = FENCED_BLOCK.sub(lambda block: "\n" * block.group(0).count("\n"), path.read_text())
+    return [(text.count("\n", 0, match.start()) + 1, match.group(1)) for match in CODE_SPAN.finditer(text)]
+
+
+def resolve(name: str):
+    """The object the dotted name ``solar_gp.…`` names: its longest importable module, then attributes
+    (None for a field without a default, which is no class attribute).
+
+    :raises LookupError: naming the part that does not exist.
+    """
+    parts = name.split(".")
+    for n in range(len(parts), 0, -1):
+        module_name = ".".join(parts[:n])
+        try:
+            obj = importlib.import_module(module_name)
+        except ModuleNotFoundError as err:
+            if not f"{module_name}.".startswith(f"{err.name}."):
+                raise  # a missing dependency, not a missing part of the name
+            continue
+        for depth, attribute in enumerate(parts[n:], n + 1):
+            if hasattr(obj, attribute):
+                obj = getattr(obj, attribute)
+            elif inspect.isclass(obj) and has_attribute(obj, attribute):
+                obj = None  # a field without a default
+            else:
+                raise LookupError(f"{'.'.join(parts[: depth - 1])} has no attribute {attribute!r}")
+        return obj
+    raise LookupError(f"no module {parts[0]!r}")
+
+
+def repository_paths(span: str) -> list[str]:
+    """The repository paths in the code span ``span`` (a path alone, or among a command's words).
+
+    A path starts with one of ``REPOSITORY_DIRS``; under ``solar_gp/`` it must name a file (an
+    extension) or a directory (a trailing ``/``), since ``solar_gp/<name>`` is also a ROS topic name.
+    A bare file name ``name.py`` counts too. ``<case>`` and ``*`` are placeholders.
+    """
+    paths = []
+    for word in span.split():
+        word = re.sub(r":\d+$", "", word)
+        top, slash, rest = word.partition("/")
+        if top in REPOSITORY_DIRS and slash:
+            if top != "solar_gp" or word.endswith("/") or re.search(r"\.\w+$", rest):
+                paths.append(word)
+        elif re.fullmatch(r"\w+\.py", word):
+            paths.append(word)
+    return paths
+
+
+def path_exists(path: str) -> bool:
+    """Whether the repository path (a glob with ``<...>`` or ``*``) names something that exists;
+    a bare ``name.py`` may sit in any directory of the repository."""
+    pattern = re.sub(r"<[^>]+>", "*", path)
+    if "/" not in pattern:
+        return any(any((ROOT / top).rglob(pattern)) for top in REPOSITORY_DIRS)
+    return any(ROOT.glob(pattern.rstrip("/")))
+
+
+@functools.cache
+def package_classes() -> dict[str, list[type]]:
+    """The classes defined in the modules of ``solar_gp``, by name."""
+    classes: dict[str, list[type]] = {}
+    for info in pkgutil.walk_packages(solar_gp.__path__, "solar_gp."):
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if inspect.isclass(obj) and obj.__module__ == info.name:
+                classes.setdefault(name, []).append(obj)
+    return classes
+
+
+def has_attribute(cls: type, name: str) -> bool:
+    """Whether ``cls`` has the attribute, counting dataclass and NamedTuple fields."""
+    fields = {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else set()
+    return hasattr(cls, name) or name in fields or name in getattr(cls, "_fields", ())
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda path: path.relative_to(ROOT).as_posix())
+def test_every_named_code_object_exists(page):
+    missing = []
+    for line, span in code_spans(page):
+        for name in DOTTED_NAME.findall(span):
+            try:
+                resolve(name)
+            except LookupError as err:
+                missing.append(f"{page.name}:{line}: `{name}`: {err}")
+        for class_name, attribute in CLASS_ATTRIBUTE.findall(span):
+            classes = package_classes().get(class_name, [])
+            if classes and not any(has_attribute(cls, attribute) for cls in classes):
+                missing.append(f"{page.name}:{line}: `{class_name}.{attribute}`: no such attribute")
+    assert not missing, "\n".join(missing)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda path: path.relative_to(ROOT).as_posix())
+def test_every_named_repository_path_exists(page):
+    missing = [
+        f"{page.name}:{line}: {path}"
+        for line, span in code_spans(page)
+        for path in repository_paths(span)
+        if not path_exists(path)
+    ]
+    assert not missing, "\n".join(missing)
+
+
+def test_every_local_variable_named_in_the_maths_is_one_of_its_function():
+    text = (ROOT / "docs" / "maths.md").read_text()
+    claims = LOCAL_VARIABLES.findall(text)
+    assert claims, "docs/maths.md names the local variables of the bound's code"
+    for names, function in claims:
+        code = inspect.unwrap(resolve(function)).__code__
+        unknown = [name for name in re.findall(r"`(\w+)`", names) if name not in code.co_varnames]
+        assert not unknown, f"{function} has no local variables {unknown}"
+
+
+def maths_sections() -> list[tuple[str, str]]:
+    """``(heading, text)`` of each ``##`` section of docs/maths.md."""
+    parts = re.split(r"^## (.+)$", (ROOT / "docs" / "maths.md").read_text(), flags=re.MULTILINE)
+    return list(zip(parts[1::2], parts[2::2]))
+
+
+def test_each_equation_section_of_the_maths_names_the_code_that_implements_it():
+    sections = [(heading, text) for heading, text in maths_sections() if re.search(r"^    \S", text, re.M)]
+    assert len(sections) >= 5, [heading for heading, _ in sections]
+    for heading, text in sections:
+        names = [name for span in CODE_SPAN.findall(text) for name in DOTTED_NAME.findall(span)]
+        implementations = [name for name in names if callable(resolve(name))]
+        assert implementations, f"docs/maths.md, section {heading!r}: name the function or class (solar_gp.…)"
 
 
 def test_the_site_builds_without_a_warning(tmp_path):
