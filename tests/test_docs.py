@@ -240,6 +240,18 @@ def test_the_command_line_page_lists_every_case_file_key():
     assert not missing, f"docs/cli.md does not describe the case-file keys {missing}"
 
 
+def test_center_has_one_spelling_in_the_package_its_configs_and_docs():
+    files = [*PAGES, *(ROOT / "solar_gp").rglob("*.py"), *(ROOT / "configs").rglob("*.yaml")]
+    british = re.compile(r"centre", re.IGNORECASE)
+    found = [
+        f"{path.relative_to(ROOT)}:{line}"
+        for path in files
+        for line, text in enumerate(path.read_text().splitlines(), 1)
+        if british.search(text)
+    ]
+    assert len(files) > 50 and not found, f"spell it center, as the code does: {found}"
+
+
 def test_the_readme_is_a_front_page_whose_links_exist():
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) < 200
