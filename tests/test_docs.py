@@ -240,6 +240,29 @@ def test_the_command_line_page_lists_every_case_file_key():
     assert not missing, f"docs/cli.md does not describe the case-file keys {missing}"
 
 
+SETTING_DEFAULTS_IN_WORDS = {"kernel": "`RBF(d, ARD=True)`", "base_inducing": "`num_inducing`"}
+
+
+def test_the_usage_page_gives_every_solar_gp_setting_with_its_default():
+    page = (ROOT / "docs" / "usage.md").read_text()
+    rows = {}
+    for line in page.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`"):
+            names = cells[0].split(", ")
+            for name, default in zip(names, cells[1].split(", ", len(names) - 1)):
+                rows[name.strip("`")] = default
+    for name, parameter in inspect.signature(solar_gp.SolarGP).parameters.items():
+        assert name in rows, f"docs/usage.md's settings table has no row for {name}"
+        default = parameter.default
+        words = SETTING_DEFAULTS_IN_WORDS.get(
+            name, f'`"{default}"`' if isinstance(default, str) else str(default)
+        )
+        assert rows[name] == words, (
+            f"docs/usage.md gives {name} the default {rows[name]}, SolarGP has {words}"
+        )
+
+
 def test_center_has_one_spelling_in_the_package_its_configs_and_docs():
     files = [*PAGES, *(ROOT / "solar_gp").rglob("*.py"), *(ROOT / "configs").rglob("*.yaml")]
     british = re.compile(r"centre", re.IGNORECASE)
