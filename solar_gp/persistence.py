@@ -33,14 +33,16 @@ import paramz
 
 from .gp import OSGPR, StreamingPrior, linalg
 from .local.partition import Partition
-from .local.snapshot import _STATE as SNAPSHOT_STATE
 from .local.snapshot import PredictorSnapshot
 from .local.solar import SolarGP, _State
 
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = {"OSGPR": (1, 2), "SolarGP": (1, 2), "PredictorSnapshot": (2,)}
+"""The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
+(its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -123,6 +125,13 @@ def load(file: str | os.PathLike | BinaryIO, expected: type) -> Any:
     found = reader.metadata.get("kind")
     if found != kind:
         raise ValueError(f"{source}: the file holds {found!r}, not {kind!r}")
+    version = reader.metadata["format_version"]
+    if version not in READABLE_VERSIONS[kind]:
+        raise ValueError(
+            f"{source}: a {kind} of format version {version}, which this package (solar_gp "
+            f"{_package_version()}) reads only from version {READABLE_VERSIONS[kind][0]} on; save it again "
+            "from its model"
+        )
     try:
         with linalg.single_threaded_blas():
             return _DECODERS[kind](_field(reader.metadata, kind, dict), reader)
@@ -245,10 +254,11 @@ class _Reader:
         if not isinstance(metadata, dict) or metadata.get("format") != FORMAT_NAME:
             raise ValueError(f"{source}: not a {FORMAT_NAME} file")
         version = metadata.get("format_version")
-        if version != FORMAT_VERSION:
+        readable = sorted({v for versions in READABLE_VERSIONS.values() for v in versions})
+        if isinstance(version, bool) or version not in readable:
             raise ValueError(
                 f"{source}: format version {version!r}; this package (solar_gp {_package_version()}) "
-                f"reads version {FORMAT_VERSION}"
+                f"reads versions {readable[0]} to {readable[-1]}"
             )
         jitter = metadata.get("jitter")
         if jitter != linalg.get_jitter():
@@ -537,55 +547,71 @@ def _decode_value(meta: dict, reader: _Reader):
 # ---------------------------------------------------------------------------------------- PredictorSnapshot
 
 
+_SNAPSHOT_ARRAYS = ("centers", "W", "num_inducing", "Z", "woodbury_vector", "woodbury_inv", "noise_variance")
+"""The arrays of a saved snapshot; ``Z`` and the Woodbury arrays padded to the largest model."""
+
+
 def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
-    meta = {}
-    for name, value in snapshot.__getstate__().items():
-        if isinstance(value, tuple):  # the GPy kernels of a snapshot that is not numpy-only
-            meta[name] = [_encode_gpy(kern, writer, f"snapshot{name}.{k}") for k, kern in enumerate(value)]
-        elif isinstance(value, np.ndarray):
-            meta[name] = writer.add(
-                f"snapshot{name}", value, dtype=np.int64 if value.dtype.kind in "iu" else float
-            )
-        else:
-            meta[name] = _encode_value(value, writer, f"snapshot{name}")
+    state = snapshot.__getstate__()
+    meta = {
+        name: writer.add(
+            f"snapshot.{name}", state[f"_{name}"], dtype=np.int64 if name == "num_inducing" else float
+        )
+        for name in _SNAPSHOT_ARRAYS
+    }
+    if snapshot.numpy_only:
+        meta["kernel"] = {
+            "type": "RBF",
+            "variance": writer.add("snapshot.kernel.variance", state["_kern_variance"]),
+            "lengthscale": writer.add("snapshot.kernel.lengthscale", state["_lengthscale"]),
+        }
+    else:
+        meta["kernel"] = {
+            "type": "GPy",
+            "kernels": [
+                _encode_gpy(kern, writer, f"snapshot.kernel.{k}") for k, kern in enumerate(state["_kernels"])
+            ],
+        }
+    meta["mixture"] = {
+        "weighting": snapshot.weighting,
+        "top_k": snapshot.top_k,
+        "fallback_log_proximity": state["_fallback_log_proximity"],
+    }
     return meta
 
 
 def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
-    """Rebuild the snapshot through its constructor, which validates every array."""
-    if set(meta) != set(SNAPSHOT_STATE):
-        raise ValueError(f"a snapshot must hold exactly {list(SNAPSHOT_STATE)}")
-
-    def array(name, ndim):
-        return reader.array(_field(meta, name, str), ndim)
-
-    sizes = array("_num_inducing", 1)
-    Z, vectors, inverses = array("_Z", 3), array("_woodbury_vector", 3), array("_woodbury_inv", 3)
-    if not (sizes.shape[0] == Z.shape[0] and np.all((sizes >= 1) & (sizes <= Z.shape[1]))):
-        raise ValueError(f"_num_inducing {sizes.tolist()} does not fit _Z of shape {Z.shape}")
-    centers = array("_centers", 2)
-    if isinstance(meta["_kernels"], list):
-        kernels = [_decode_gpy(item, reader, GPy.kern.Kern) for item in meta["_kernels"]]
-    elif _decode_value(meta["_kernels"], reader) is None:
-        variance, lengthscale = array("_kern_variance", 1), array("_lengthscale", 2)
-        kernels = [
-            GPy.kern.RBF(centers.shape[1], variance=scale, lengthscale=lengths, ARD=True)
-            for scale, lengths in zip(variance, lengthscale)
-        ]
-    else:
-        raise ValueError("_kernels must be a list of GPy kernels or null")
-    return PredictorSnapshot(
-        centers,
-        array("_W", 1),
+    """Rebuild the snapshot through a validating constructor; an RBF snapshot builds no GPy object."""
+    arrays = {name: reader.array(_field(meta, name, str)) for name in _SNAPSHOT_ARRAYS}
+    sizes, Z = arrays["num_inducing"], arrays["Z"]
+    if not (sizes.ndim == 1 and Z.ndim == 3 and sizes.shape[0] == Z.shape[0]):
+        raise ValueError(f"num_inducing of shape {sizes.shape} does not fit Z of shape {Z.shape}")
+    if not np.all((sizes >= 1) & (sizes <= Z.shape[1])):
+        raise ValueError(f"num_inducing {sizes.tolist()} does not fit Z of shape {Z.shape}")
+    vectors, inverses = arrays["woodbury_vector"], arrays["woodbury_inv"]
+    if vectors.ndim != 3 or inverses.ndim != 3:
+        raise ValueError("woodbury_vector and woodbury_inv must be 3-D")
+    common = dict(
+        centers=arrays["centers"],
+        W=arrays["W"],
         Z=[z[:m] for z, m in zip(Z, sizes)],
         woodbury_vector=[v[:m] for v, m in zip(vectors, sizes)],
         woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
-        noise_variance=array("_noise_variance", 1),
-        kernels=kernels,
-        weighting=_decode_value(_field(meta, "_weighting", dict), reader),
-        top_k=_decode_value(_field(meta, "_top_k", dict), reader),
-        fallback_log_proximity=_decode_value(_field(meta, "_fallback_log_proximity", dict), reader),
+        noise_variance=arrays["noise_variance"],
+        **_field(meta, "mixture", dict),
     )
+    kernel = _field(meta, "kernel", dict)
+    kind = _field(kernel, "type", str)
+    if kind == "RBF":
+        return PredictorSnapshot.from_arrays(
+            kern_variance=reader.array(_field(kernel, "variance", str), 1),
+            lengthscale=reader.array(_field(kernel, "lengthscale", str), 2),
+            **common,
+        )
+    if kind == "GPy":
+        kernels = [_decode_gpy(item, reader, GPy.kern.Kern) for item in _field(kernel, "kernels", list)]
+        return PredictorSnapshot(kernels=kernels, **common)
+    raise ValueError(f"unknown snapshot kernel type {kind!r}; a snapshot holds 'RBF' or 'GPy' kernels")
 
 
 _ENCODERS = {

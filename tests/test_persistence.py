@@ -182,6 +182,93 @@ def test_snapshot_travels_as_bytes():
     assert_same_prediction(snapshot, loaded, np.zeros((1, 2)))
 
 
+def test_loading_a_numpy_only_snapshot_builds_no_gpy_object(monkeypatch):
+    snapshot = trained_solar().snapshot()
+    buffer = io.BytesIO()
+    snapshot.save(buffer)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a GPy kernel was built")
+
+    monkeypatch.setattr(GPy.kern.Kern, "__init__", refuse)
+    with pytest.raises(AssertionError, match="a GPy kernel was built"):
+        GPy.kern.RBF(2)
+    loaded = PredictorSnapshot.load(io.BytesIO(buffer.getvalue()))
+    monkeypatch.undo()
+    assert loaded.numpy_only
+    X = np.random.default_rng(7).uniform(-2, 2, size=(13, 2))
+    assert_same_prediction(snapshot, loaded, X)
+    assert_same_prediction(snapshot, loaded, X[:1])
+
+
+def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, tmp_path):
+    """Version 2 changed only how a snapshot is stored: older model files still load, older snapshots not."""
+    old_model = tmp_path / "model_v1.npz"
+    old_model.write_bytes(rewritten(saved, lambda m, a: m.update(format_version=1)))
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(SolarGP.load(io.BytesIO(saved)), SolarGP.load(old_model), X)
+    buffer = io.BytesIO()
+    trained_solar().snapshot().save(buffer)
+    old_snapshot = tmp_path / "snapshot_v1.npz"
+    old_snapshot.write_bytes(rewritten(buffer.getvalue(), lambda m, a: m.update(format_version=1)))
+    with pytest.raises(
+        ValueError,
+        match=r"snapshot_v1\.npz: a PredictorSnapshot of format version 1, .* "
+        r"reads only from version 2 on",
+    ):
+        PredictorSnapshot.load(old_snapshot)
+
+
+def resealed(data: bytes, change) -> bytes:
+    """``rewritten``, with the metadata's checksums recomputed: an edit that passes the container's checks."""
+
+    def change_and_reseal(metadata, arrays):
+        change(metadata["PredictorSnapshot"], arrays)
+        metadata["arrays"] = {name: persistence._describe(np.asarray(a)) for name, a in arrays.items()}
+
+    return rewritten(data, change_and_reseal)
+
+
+def set_array(name, value):
+    return lambda meta, arrays: arrays.update({name: np.array(value, dtype=arrays[name].dtype)})
+
+
+SNAPSHOT_DAMAGES = {
+    "negative lengthscale": (
+        lambda meta, arrays: set_array("snapshot.kernel.lengthscale", -arrays["snapshot.kernel.lengthscale"])(
+            meta, arrays
+        ),
+        "lengthscale must be",
+    ),
+    "unknown kernel type": (
+        lambda meta, arrays: meta["kernel"].update(type="Matern"),
+        "unknown snapshot kernel",
+    ),
+    "num_inducing too large": (
+        lambda meta, arrays: set_array("snapshot.num_inducing", arrays["snapshot.num_inducing"] + 100)(
+            meta, arrays
+        ),
+        "num_inducing .* does not fit Z",
+    ),
+    "unknown mixture setting": (
+        lambda meta, arrays: meta["mixture"].update(temperature=2.0),
+        "unexpected keyword argument 'temperature'",
+    ),
+    "bad weighting": (lambda meta, arrays: meta["mixture"].update(weighting="mean"), "valid rules are"),
+}
+
+
+@pytest.mark.parametrize("damage", list(SNAPSHOT_DAMAGES), ids=list(SNAPSHOT_DAMAGES))
+def test_snapshot_contents_are_checked_when_loading(tmp_path, damage):
+    change, message = SNAPSHOT_DAMAGES[damage]
+    buffer = io.BytesIO()
+    trained_solar().snapshot().save(buffer)
+    path = tmp_path / "snapshot.npz"
+    path.write_bytes(resealed(buffer.getvalue(), change))
+    with pytest.raises(ValueError, match=f"snapshot.npz: invalid PredictorSnapshot in the file: .*{message}"):
+        PredictorSnapshot.load(path)
+
+
 def test_pickle_keeps_working():
     """Unpickling rebuilds GPy's posterior on a multi-threaded BLAS: equal to rounding, not bit for bit."""
     model = trained_solar()
@@ -244,7 +331,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads version 1",
+        "format version 99; this package .* reads versions 1 to 2",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

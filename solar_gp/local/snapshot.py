@@ -54,7 +54,8 @@ class PredictorSnapshot:
     kernel values, so they contribute nothing. When every kernel is a ``GPy.kern.RBF`` (ARD or not, on
     all input dimensions) the snapshot holds numpy arrays only. For any other kernel it keeps copies of
     the GPy kernels and calls them to evaluate ``K(x, Z_k)``: such a snapshot is still immutable and
-    picklable but not numpy-only (see :attr:`numpy_only`), and slower.
+    picklable but not numpy-only (see :attr:`numpy_only`), and slower. :meth:`from_arrays` builds a
+    numpy-only snapshot from RBF variances and lengthscales as arrays, without any GPy object.
 
     ``predict`` on a single query uses per-thread scratch buffers, so one numpy-only snapshot can serve
     several threads; the buffers are not part of the pickled state. GPy kernels cache their results and
@@ -89,38 +90,21 @@ class PredictorSnapshot:
         top_k=None,
         fallback_log_proximity=None,
     ):
-        top_k = check_rule(weighting, top_k)
-        centers = as_matrix(centers, "centers", allow_empty=True)
-        input_dim = centers.shape[1]
-        if fallback_log_proximity is not None:
-            fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
-        num_models = centers.shape[0] + (fallback_log_proximity is not None)
-        W = _check_metric(W, input_dim)
-        Z, woodbury_vector, woodbury_inv = _check_posteriors(
-            Z, woodbury_vector, woodbury_inv, num_models, input_dim
-        )
-        noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
-        if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
-            raise ValueError(f"noise_variance must be {num_models} positive numbers")
         kernels = list(kernels)
+        state = _checked_state(
+            centers,
+            W,
+            Z,
+            woodbury_vector,
+            woodbury_inv,
+            noise_variance,
+            weighting,
+            top_k,
+            fallback_log_proximity,
+        )
+        num_models, input_dim = state["_Z"].shape[0], state["_Z"].shape[2]
         if len(kernels) != num_models:
             raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
-
-        state = {
-            "_centers": centers.copy(),
-            "_W": W.copy(),
-            "_num_inducing": np.array([z.shape[0] for z in Z]),
-            "_Z": _pad(Z, (input_dim,)),
-            "_woodbury_vector": _pad(woodbury_vector, (woodbury_vector[0].shape[1],)),
-            "_woodbury_inv": _pad(woodbury_inv, (None,)),
-            "_noise_variance": noise_variance,
-            "_kern_variance": None,
-            "_lengthscale": None,
-            "_kernels": None,
-            "_weighting": weighting,
-            "_top_k": top_k,
-            "_fallback_log_proximity": fallback_log_proximity,
-        }
         if all(_is_plain_rbf(k, input_dim) for k in kernels):
             state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
             state["_lengthscale"] = np.stack(
@@ -129,6 +113,62 @@ class PredictorSnapshot:
         else:
             state["_kernels"] = tuple(k.copy() for k in kernels)
         self.__setstate__(state)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        centers,
+        W,
+        Z,
+        woodbury_vector,
+        woodbury_inv,
+        noise_variance,
+        kern_variance,
+        lengthscale,
+        *,
+        weighting="paper",
+        top_k=None,
+        fallback_log_proximity=None,
+    ):
+        """A numpy-only snapshot of models with RBF kernels given as arrays; builds no GPy object.
+
+        The arguments are those of the constructor, with each model's ARD RBF kernel given by its
+        variance and lengthscales (the snapshot a loaded file gives back, see docs/file-format.md).
+
+        :param kern_variance: the kernels' variances, ``[K]`` (``[K + 1]`` with a fallback expert)
+        :param lengthscale: the kernels' lengthscales, ``[K, d]`` (``[K + 1, d]``)
+        """
+        state = _checked_state(
+            centers,
+            W,
+            Z,
+            woodbury_vector,
+            woodbury_inv,
+            noise_variance,
+            weighting,
+            top_k,
+            fallback_log_proximity,
+        )
+        num_models, input_dim = state["_Z"].shape[0], state["_Z"].shape[2]
+        kern_variance = np.array(kern_variance, dtype=float)
+        lengthscale = np.array(lengthscale, dtype=float)
+        if kern_variance.shape != (num_models,) or not np.all(
+            np.isfinite(kern_variance) & (kern_variance > 0)
+        ):
+            raise ValueError(
+                f"kern_variance must be {num_models} positive numbers, got shape {kern_variance.shape}"
+            )
+        if lengthscale.shape != (num_models, input_dim) or not np.all(
+            np.isfinite(lengthscale) & (lengthscale > 0)
+        ):
+            raise ValueError(
+                f"lengthscale must be [{num_models}, {input_dim}] positive numbers, got shape "
+                f"{lengthscale.shape}"
+            )
+        state["_kern_variance"], state["_lengthscale"] = kern_variance, lengthscale
+        snapshot = cls.__new__(cls)
+        snapshot.__setstate__(state)
+        return snapshot
 
     @classmethod
     def from_models(
@@ -403,6 +443,40 @@ def _check_model(m):
         raise ValueError("models with an output normalizer are not supported")
     if getattr(m, "mean_function", None) is not None:
         raise ValueError("models with a mean function are not supported")
+
+
+def _checked_state(
+    centers, W, Z, woodbury_vector, woodbury_inv, noise_variance, weighting, top_k, fallback_log_proximity
+):
+    """The state of a snapshot from validated arguments, its kernel entries still ``None``."""
+    top_k = check_rule(weighting, top_k)
+    centers = as_matrix(centers, "centers", allow_empty=True)
+    input_dim = centers.shape[1]
+    if fallback_log_proximity is not None:
+        fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
+    num_models = centers.shape[0] + (fallback_log_proximity is not None)
+    W = _check_metric(W, input_dim)
+    Z, woodbury_vector, woodbury_inv = _check_posteriors(
+        Z, woodbury_vector, woodbury_inv, num_models, input_dim
+    )
+    noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
+    if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
+        raise ValueError(f"noise_variance must be {num_models} positive numbers")
+    return {
+        "_centers": centers.copy(),
+        "_W": W.copy(),
+        "_num_inducing": np.array([z.shape[0] for z in Z]),
+        "_Z": _pad(Z, (input_dim,)),
+        "_woodbury_vector": _pad(woodbury_vector, (woodbury_vector[0].shape[1],)),
+        "_woodbury_inv": _pad(woodbury_inv, (None,)),
+        "_noise_variance": noise_variance,
+        "_kern_variance": None,
+        "_lengthscale": None,
+        "_kernels": None,
+        "_weighting": weighting,
+        "_top_k": top_k,
+        "_fallback_log_proximity": fallback_log_proximity,
+    }
 
 
 def _check_posteriors(Z, woodbury_vector, woodbury_inv, num_models, input_dim):
