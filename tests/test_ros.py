@@ -7,6 +7,7 @@ start them as processes of their own (``NodeProcess``), as a robot would run the
 
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -48,8 +49,8 @@ from solar_gp.ros.status import status_values
 
 PENTAGON = os.path.join(os.path.dirname(__file__), os.pardir, "configs", "table1", "pentagon.yaml")
 
-_DOMAIN_BASE = os.getpid() % 10 * 5
-"""Each test run takes five domain ids of its own (0..49; the demo's default ids are 50..99)."""
+_DOMAIN_BASE = os.getpid() % 8 * 6
+"""Each test run takes six domain ids of its own (0..47; the demo's default ids are 50..99)."""
 
 
 def _domain(offset: int) -> int:
@@ -190,6 +191,7 @@ def test_parameter_defaults_come_from_the_config():
     assert trainer["min_batch"] == config.loop.train_every and trainer["num_init"] == config.loop.num_init
     assert arm["initial_positions"] == list(config.q0)
     assert trainer["joint_states_topic"] == "joint_states" and predictor["target_topic"] == "solar_gp/target"
+    assert trainer["max_restarts"] == config.loop.max_restarts
 
 
 # --------------------------------------------------------------------------- nodes in this process
@@ -428,6 +430,70 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
             X = waypoints[::5]
             for a, b in zip(before.predict(X), resumed.predict(X)):
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+            tester.destroy_node()
+    finally:
+        for process in processes:
+            process.stop()
+
+
+def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts(tmp_path):
+    """The trainer process killed: the node restarts it with the pairs not yet learned, which it learns;
+    killed once more than ``max_restarts`` allows, the node gives up and says so, the predictor serves."""
+    config = _small_pentagon()
+    config_path = write_config(config, tmp_path / "config.yaml")
+    environment = isolated_environment(_domain(5))
+    parameters = {"sim-arm": {}, "trainer": {"max_restarts": 1}, "predictor": {}}
+    processes = [
+        NodeProcess(
+            kind,
+            config_path,
+            environment=environment,
+            log_path=tmp_path / f"{kind}.log",
+            parameters=parameters[kind],
+        )
+        for kind in parameters
+    ]
+    try:
+        with isolated_context(_domain(5)) as context:
+            tester = DemoTester(config, processes=processes, context=context)
+            status = lambda: tester.status["trainer"]  # noqa: E731
+            count = lambda key: int(status().get(key) or 0)  # noqa: E731
+            tester.spin_until(lambda: tester.status["predictor"].get("has_model") == "true", 120, "a model")
+            waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
+            tester.stream(waypoints, 20.0)
+            tester.spin_until(lambda: count("updates") >= 1 and status()["trainer_pid"], 60, "an update")
+            for i in range(10):  # fewer than min_batch pairs wait once the arm stands still: get some
+                tester.spin_for(1.5)
+                if count("waiting_pairs"):
+                    break
+                tester.stream(waypoints[i : i + 1], 20.0)
+            first_pid, updates, waiting = count("trainer_pid"), count("updates"), count("waiting_pairs")
+            assert 0 < waiting < config.loop.train_every
+
+            os.kill(first_pid, signal.SIGKILL)
+            tester.spin_until(
+                lambda: count("trainer_restarts") == 1 and count("trainer_pid") not in (0, first_pid),
+                60,
+                "the node to restart its trainer",
+            )
+            assert count("trainer_faults") == 1 and "died" in status()["last_fault"]
+            assert status()["gave_up"] == "false" and count("resent_pairs") == waiting
+            tester.stream(waypoints, 20.0)
+            tester.spin_until(lambda: count("updates") > updates, 60, "an update of the restarted trainer")
+            learned_before = count("updated_pairs")
+
+            os.kill(count("trainer_pid"), signal.SIGKILL)
+            tester.spin_until(lambda: status().get("gave_up") == "true", 60, "the node to give up")
+            assert count("trainer_faults") == 2 and count("trainer_restarts") == 1
+            assert count("updated_pairs") >= learned_before > 0
+            # every pair sent to be learned was learned once, or is reported unlearned: none lost or doubled
+            assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
+            assert count("waiting_pairs") == 0 and status()["trainer_pid"] == ""
+            paused = count("paused_pairs")
+            _, _, unanswered = tester.stream(waypoints, 20.0)
+            assert unanswered == 0  # the predictor keeps serving the last snapshot
+            tester.spin_until(lambda: count("paused_pairs") > paused, 10, "pairs measured after giving up")
+            assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
             tester.destroy_node()
     finally:
         for process in processes:

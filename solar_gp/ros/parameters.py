@@ -87,6 +87,7 @@ def trainer_defaults(config: TeleopConfig) -> dict:
         "max_message_age": 1.0,
         "min_joint_change": 1e-4,
         "checkpoint_path": "",
+        "max_restarts": config.loop.max_restarts,
         "seed": config.seeds[0],
         "poll_rate_hz": 20.0,
         "status_rate_hz": 2.0,

@@ -1,6 +1,6 @@
 """Node status on ``diagnostic_msgs/DiagnosticStatus`` topics, and the record of dropped messages.
 
-Each node publishes its state at a fixed rate as a ``DiagnosticStatus``: ``level`` OK or WARN, a
+Each node publishes its state at a fixed rate as a ``DiagnosticStatus``: ``level`` OK, WARN or ERROR, a
 one-line ``message`` and named ``values`` (counts, ages, flags). :func:`status_values` reads them back.
 """
 
@@ -14,6 +14,7 @@ __all__ = ["DropLog", "status_message", "status_values"]
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
 
 
 def status_message(name: str, level: bytes, message: str, values: dict) -> DiagnosticStatus:

@@ -11,6 +11,11 @@ the model on the pairs measured there. With ``checkpoint_path`` set, the trainer
 model there after every update, and a trainer started again loads it and resumes where the last
 published snapshot left off. The ``learning`` parameter pauses learning at run time: the pairs waiting
 are learned, the final snapshot published, and new pairs ignored until it is set again.
+
+When the trainer process dies, the node restarts it from the model of its last good update with every
+pair not yet learned (:meth:`~solar_gp.teleop.runtime.Trainer.restart`), up to ``max_restarts`` times,
+logging each fault and reporting it on the status topic; after one fault more it gives up: learning
+stops, the last snapshot stays published, and the status says so (level ERROR).
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from std_msgs.msg import UInt8MultiArray
 from ..encoding import AngleEncoder
 from ..experiment.runner import MODELS, TeleopConfig, build_model, build_robot
 from ..teleop.runtime import Trainer
+from ..teleop.trainers import TrainerError
 from .messages import (
     MessageError,
     check_age,
@@ -43,7 +49,7 @@ from .messages import (
 from .pairing import TimestampPairer
 from .parameters import declare, trainer_defaults
 from .predictor import SNAPSHOT_QOS
-from .status import OK, WARN, DropLog, status_message
+from .status import ERROR, OK, WARN, DropLog, status_message
 
 __all__ = ["TrainerNode"]
 
@@ -105,9 +111,27 @@ class TrainerNode(Node):
         self._published = None
         self._reports_seen = 0
         self.counts = dict.fromkeys(
-            ("pairs", "repeated_pairs", "paused_pairs", "learned_pairs", "updates", "failed_updates"), 0
+            (
+                "pairs",
+                "repeated_pairs",
+                "paused_pairs",
+                "learned_pairs",
+                "updated_pairs",
+                "unlearned_pairs",
+                "updates",
+                "failed_updates",
+                "trainer_faults",
+                "trainer_restarts",
+                "resent_pairs",
+            ),
+            0,
         )
-        """Pairs measured; of them, skipped as repeats or while paused, and sent to be learned; updates."""
+        """Pairs measured; of them, skipped as repeats or while not learning, and sent to be learned; of
+        those, learned in a (successful) update, and left unlearned by a trainer that gave up; updates,
+        failed updates; trainer processes that died, restarts, and the pairs restarts sent again."""
+        self.gave_up = False
+        """Whether the trainer died once more than ``max_restarts`` allows (learning then stops)."""
+        self.last_fault = ""
         self.num_published = 0
         self.drops = DropLog(self.get_logger())
 
@@ -167,7 +191,7 @@ class TrainerNode(Node):
     def _learn(self, x: np.ndarray, q: np.ndarray) -> None:
         """Learn one measured pair: position x [d], joint angles q [n]."""
         self.counts["pairs"] += 1
-        if not self.learning:
+        if not self.learning or self.gave_up:
             self.counts["paused_pairs"] += 1
             return
         if self._last_q is not None and np.max(np.abs(q - self._last_q)) < self.settings.min_joint_change:
@@ -180,11 +204,14 @@ class TrainerNode(Node):
                 self._initialize()
             return
         X, Y = x[np.newaxis, :], self._encoder.encode(q[np.newaxis, :])
+        self.counts["learned_pairs"] += 1
         if self._trainer is None:
             self._pending.append((X, Y))
-        else:
+            return
+        try:
             self._trainer.submit(X, Y)
-        self.counts["learned_pairs"] += 1
+        except TrainerError as err:  # the trainer keeps the pair: a restart resends it
+            self._recover(err)
 
     def _initialize(self) -> None:
         """Initialise a model on the initial pairs and start its trainer process, in the background."""
@@ -217,18 +244,25 @@ class TrainerNode(Node):
         starting, self._starting = self._starting, None
         self.model, self._trainer = starting.result()
         self._reports_seen = 0
-        self._publish(self._trainer.snapshot())
-        for X, Y in self._pending:
-            self._trainer.submit(X, Y)
-        self._pending.clear()
+        self._publish(self._trainer.last_snapshot)
+        if self._pending:
+            X, Y = (np.vstack(arrays) for arrays in zip(*self._pending))
+            self._pending.clear()
+            try:
+                self._trainer.submit(X, Y)
+            except TrainerError as err:  # the trainer keeps the pairs: a restart resends them
+                self._recover(err)
 
     def _stop_training(self) -> None:
         """Learn what waits, take the model back from the trainer process, publish its snapshot."""
         if self._starting is not None:
             self._starting.result()
             self._finish_starting()
-        trainer, self._trainer = self._trainer, None
-        closed = trainer.close()
+        trainer = self._trainer
+        closed = self._recovering(trainer.close)
+        if self.gave_up:
+            return
+        self._trainer = None
         self._account(trainer)
         self.model = closed.model if isinstance(closed, _CheckpointedModel) else closed
         if trainer.unlearned[0].shape[0]:
@@ -241,10 +275,54 @@ class TrainerNode(Node):
             self._finish_starting()
         if self._trainer is None:
             return
-        snapshot = self._trainer.snapshot()
-        self._account(self._trainer)
+        trainer = self._trainer
+        snapshot = self._recovering(trainer.snapshot)
+        if self.gave_up:
+            return
+        self._account(trainer)
         if snapshot is not self._published:
             self._publish(snapshot)
+
+    def _recovering(self, call):
+        """``call()`` (a method of the trainer), restarting the trainer and calling again after each
+        fault while restarts remain; None once the trainer has given up."""
+        while True:
+            try:
+                return call()
+            except TrainerError as err:
+                if not self._recover(err):
+                    return None
+
+    def _recover(self, error: TrainerError) -> bool:
+        """After the trainer process died: restart it from its last good model with every pair not yet
+        learned, if ``max_restarts`` allows (True); otherwise give up (False)."""
+        trainer = self._trainer
+        self._account(trainer)
+        self.counts["trainer_faults"] += 1
+        self.last_fault = str(error).splitlines()[0]
+        waiting = trainer.pending()[0].shape[0]
+        limit = self.settings.max_restarts
+        if self.counts["trainer_restarts"] < limit:
+            self.counts["trainer_restarts"] += 1
+            self.counts["resent_pairs"] += waiting
+            self.get_logger().error(
+                f"trainer fault: {self.last_fault}; restarting it from its last good model (restart "
+                f"{self.counts['trainer_restarts']} of {limit}) with {waiting} pair(s) not yet learned"
+            )
+            trainer.restart()
+            self.publish_status()
+            return True
+        self.get_logger().error(
+            f"trainer fault: {self.last_fault}; no restart left (max_restarts {limit}): learning stops, "
+            f"{waiting} pair(s) stay unlearned; the last snapshot stays published"
+        )
+        trainer.terminate()
+        self._trainer = None
+        self.gave_up = True
+        self.counts["unlearned_pairs"] += waiting + sum(X.shape[0] for X, _ in self._pending)
+        self._pending.clear()
+        self.publish_status()
+        return False
 
     def _account(self, trainer: Trainer) -> None:
         for report in trainer.reports[self._reports_seen :]:
@@ -255,6 +333,7 @@ class TrainerNode(Node):
                 )
             else:
                 self.counts["updates"] += 1
+                self.counts["updated_pairs"] += report.num_pairs
         self._reports_seen = len(trainer.reports)
 
     def _publish(self, snapshot) -> None:
@@ -283,6 +362,13 @@ class TrainerNode(Node):
             return SetParametersResult(
                 successful=False, reason=f"{fixed} are read at start; only 'learning' changes at run time"
             )
+        if self.gave_up and any(p.value for p in parameters):
+            return SetParametersResult(
+                successful=False,
+                reason=f"the trainer gave up after {self.counts['trainer_faults']} fault(s) "
+                f"({self.last_fault}); restart the node (with checkpoint_path set, it resumes from the last "
+                "checkpoint)",
+            )
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters) -> None:
@@ -298,17 +384,34 @@ class TrainerNode(Node):
 
     def publish_status(self) -> None:
         """Publish the trainer's status: learning or not, pairs, updates, snapshots published."""
-        if self.model is None:
+        faults = self.counts["trainer_faults"]
+        if self.gave_up:
+            level = ERROR
+            text = (
+                f"gave up: the trainer died {faults} time(s), more than max_restarts "
+                f"{self.settings.max_restarts} allows ({self.last_fault}); learning stopped, the last "
+                "snapshot stays published"
+            )
+        elif self.model is None:
             level = WARN
             text = f"no model yet: {len(self._init_pairs)} of {self.settings.num_init} initial pairs"
         else:
             level, text = OK, "learning" if self.learning else "paused"
+            if faults:
+                level = WARN
+                restarts = self.counts["trainer_restarts"]
+                text += f"; the trainer was restarted {restarts} time(s) ({self.last_fault})"
         values = {
             "learning": self.learning,
+            "gave_up": self.gave_up,
             "has_model": self.model is not None,
             "num_models": 0 if self._published is None else self._published.num_models,
             "initial_pairs": len(self._init_pairs),
             **self.counts,
+            "waiting_pairs": sum(X.shape[0] for X, _ in self._pending)
+            + (0 if self._trainer is None else self._trainer.pending()[0].shape[0]),
+            "trainer_pid": "" if self._trainer is None else self._trainer.pid,
+            "last_fault": self.last_fault,
             "unpaired": self._pairer.num_unpaired,
             "snapshots_published": self.num_published,
             **self.drops.values(),
