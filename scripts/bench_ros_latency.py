@@ -1,7 +1,7 @@
 """Command -> joint command latency over ROS 2: the predictor node beside a busy trainer, against the
-middleware's own round trip.
+middleware's own round trip, for several ways of scheduling the predictor, side by side in one run.
 
-Two graphs, each on an isolated domain (discovery on this host only), measured in one run:
+For each setup (``--setups``), two graphs, each on an isolated domain (discovery on this host only):
 
 1. the floor: an echo node answers each target (``PointStamped``) with a fixed ``JointState`` carrying
    its stamp: the round trip through the middleware and two Python nodes, with no prediction;
@@ -9,9 +9,18 @@ Two graphs, each on an isolated domain (discovery on this host only), measured i
    latency of the training passes (the trainer learning beside the predictor) and of the frozen pass.
 
 The tester sends one target per tick of the config's rate and times each answer (the same
-:class:`~solar_gp.ros.demo.DemoTester` in both graphs).
+:class:`~solar_gp.ros.demo.DemoTester` in both graphs). In every setup the trainer runs at nice
+``--trainer-nice``; the echo node and the tester get the predictor's executor and priority.
 
-    python scripts/bench_ros_latency.py [--config configs/table1/pentagon.yaml] [--rate 50] [--priority 10]
+Setups (see docs/ros.md, "Latency"):
+
+- ``default``: the predictor on the multi-threaded executor at normal priority;
+- ``single``: the predictor on the single-threaded executor, at normal priority;
+- ``realtime``: the predictor on the single-threaded executor at SCHED_FIFO ``--fifo-priority``, the
+  tester and the echo node too.
+
+    python scripts/bench_ros_latency.py [--config configs/table1/pentagon.yaml] [--rate 50]
+        [--setups default,single,realtime] [--fifo-priority 50] [--trainer-nice 10]
 """
 
 import argparse
@@ -34,12 +43,22 @@ from solar_gp.experiment.runner import TeleopConfig, build_robot, build_waypoint
 from solar_gp.ros.demo import TRAINER_NICENESS, DemoTester, isolated_context, run_demo
 from solar_gp.ros.launch import isolated_environment
 from solar_gp.ros.parameters import TOPICS
+from solar_gp.ros.scheduling import Scheduling, apply_scheduling, make_executor
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def echo(joint_names: list[str]) -> None:
+SETUPS = {
+    "default": lambda priority: Scheduling(),
+    "single": lambda priority: Scheduling(executor="single-threaded"),
+    "realtime": lambda priority: Scheduling(executor="single-threaded", fifo_priority=priority),
+}
+"""The predictor's scheduling in each setup, given ``--fifo-priority``."""
+
+
+def echo(joint_names: list[str], scheduling: Scheduling) -> None:
     """The floor's echo node: answer each target at once with a fixed joint command of its stamp."""
+    apply_scheduling(scheduling)
     rclpy.init()
     node = Node("latency_echo")
     publisher = node.create_publisher(JointState, TOPICS["joint_command_topic"], 10)
@@ -51,18 +70,29 @@ def echo(joint_names: list[str]) -> None:
 
     node.create_subscription(PointStamped, TOPICS["target_topic"], answer, 10)
     try:
-        rclpy.spin(node)
+        rclpy.spin(node, executor=make_executor(scheduling.executor))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
 
 
-def floor_latencies(config: TeleopConfig, domain_id: int, rate_hz: float, num_passes: int) -> np.ndarray:
+def floor_latencies(
+    config: TeleopConfig, domain_id: int, rate_hz: float, num_passes: int, scheduling: Scheduling
+) -> np.ndarray:
     """The echo round trips [s] of ``num_passes`` passes over the config's path at ``rate_hz``."""
     robot = build_robot(config.robot)
     q0 = np.asarray(config.q0, dtype=float)
     waypoints = build_waypoints(config.trajectory, robot.fk(q0)[0])
     process = subprocess.Popen(
-        [sys.executable, __file__, "--echo", *robot.joint_names], env=isolated_environment(domain_id)
+        [
+            sys.executable,
+            __file__,
+            "--echo-scheduling",
+            scheduling.executor,
+            str(scheduling.fifo_priority or 0),
+            "--echo",
+            *robot.joint_names,
+        ],
+        env=isolated_environment(domain_id),
     )
     try:
         with isolated_context(domain_id) as context:
@@ -83,7 +113,7 @@ def floor_latencies(config: TeleopConfig, domain_id: int, rate_hz: float, num_pa
 def row(label: str, seconds: np.ndarray) -> str:
     """One line of the table: p50, p99 and maximum of ``seconds`` in milliseconds, and their count."""
     p50, p99, top = np.percentile(seconds, [50, 99, 100]) * 1e3
-    return f"{label:34s} {p50:8.2f} {p99:8.2f} {top:8.2f} {seconds.size:8d}"
+    return f"{label:44s} {p50:8.2f} {p99:8.2f} {top:8.2f} {seconds.size:8d}"
 
 
 def main():
@@ -93,51 +123,59 @@ def main():
     parser.add_argument("--config", type=Path, default=ROOT / "configs" / "table1" / "pentagon.yaml")
     parser.add_argument("--rate", type=float, help="command rate [Hz] (default: the config's, else 50)")
     parser.add_argument(
-        "--domain-id", type=int, default=60 + os.getpid() % 20, help="first of two domain ids"
+        "--domain-id", type=int, default=60 + os.getpid() % 20 * 2, help="first of two domain ids"
     )
-    parser.add_argument(
-        "--priority",
-        type=int,
-        default=0,
-        help="raise the predictor's, the echo node's and this tester's priority by this much (nice -N; "
-        "needs the privilege to do so), as a robot would run its control nodes",
-    )
+    parser.add_argument("--setups", default=",".join(SETUPS), help=f"comma-separated, of {list(SETUPS)}")
+    parser.add_argument("--fifo-priority", type=int, default=50, help="the realtime setup's priority")
+    parser.add_argument("--trainer-nice", type=int, default=TRAINER_NICENESS, help="the trainer's nice value")
+    parser.add_argument("--echo-scheduling", nargs=2, help=argparse.SUPPRESS)  # executor, priority (0: none)
     parser.add_argument("--echo", nargs="+", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.echo:
-        echo(args.echo)
+        executor, priority = args.echo_scheduling
+        echo(args.echo, Scheduling(executor=executor, fifo_priority=int(priority) or None))
         return
-    if args.priority:
-        os.nice(-args.priority)  # the tester; the echo node inherits it
+    setups = args.setups.split(",")
+    unknown = sorted(set(setups) - set(SETUPS))
+    if unknown:
+        parser.error(f"unknown setup(s) {unknown}; choose among {list(SETUPS)}")
     config = load_config(TeleopConfig, args.config)
     rate_hz = args.rate or config.loop.rate_hz or 50.0
     config = replace(config, loop=replace(config.loop, rate_hz=rate_hz))
     num_passes = config.loop.num_train_passes + int(config.loop.frozen_pass)
-    floor = floor_latencies(config, args.domain_id, rate_hz, num_passes)
-    with tempfile.TemporaryDirectory(prefix="solar_gp_ros_bench_") as workdir:
-        niceness = {"trainer": TRAINER_NICENESS, "predictor": -args.priority}
-        result = run_demo(config, workdir, domain_id=args.domain_id + 1, niceness=niceness)
-    training = np.concatenate(result.latencies[: result.num_train_passes])
     print(
         f"case {config.name}, {rate_hz:g} Hz, {num_passes} passes of {config.trajectory.num_points} targets; "
-        f"trainer at nice +{TRAINER_NICENESS}, predictor and tester at nice -{args.priority}"
+        f"trainer at nice {args.trainer_nice}; load average {os.getloadavg()[0]:.1f} at the start"
     )
-    print(f"{'command -> joint command [ms]':34s} {'p50':>8s} {'p99':>8s} {'max':>8s} {'count':>8s}")
-    print(row("echo node (middleware floor)", floor))
-    print(row("predictor, trainer learning", training))
-    if config.loop.frozen_pass:
-        print(row("predictor, trainer paused", np.concatenate(result.latencies[result.num_train_passes :])))
-    status = result.predictor_status
-    print(
-        f"predictor's own handling of a command (last {min(1000, int(status['commands_served']))}): p50 "
-        f"{status['handling_p50_ms']} ms, p99 {status['handling_p99_ms']} ms"
-    )
-    print(
-        f"RMSE per pass [mm]: {np.round(result.pass_rmse * 1e3, 2)}; unanswered {result.unanswered.tolist()}"
-    )
-    print(
-        f"trainer: {result.trainer_status['updates']} updates, {result.trainer_status['num_models']} models"
-    )
+    print(f"{'command -> joint command [ms]':44s} {'p50':>8s} {'p99':>8s} {'max':>8s} {'count':>8s}")
+    for setup in setups:
+        predictor = SETUPS[setup](args.fifo_priority)
+        tester = apply_scheduling(replace(predictor, executor="single-threaded"))
+        floor = floor_latencies(config, args.domain_id, rate_hz, num_passes, predictor)
+        with tempfile.TemporaryDirectory(prefix="solar_gp_ros_bench_") as workdir:
+            scheduling = {"trainer": Scheduling(nice=args.trainer_nice), "predictor": predictor}
+            result = run_demo(config, workdir, domain_id=args.domain_id + 1, scheduling=scheduling)
+        label = (
+            f"[{setup}: {predictor.executor}, {result.predictor_status.get('scheduling')}; tester {tester}]"
+        )
+        print(label)
+        print(row("  echo node (middleware floor)", floor))
+        print(
+            row("  predictor, trainer learning", np.concatenate(result.latencies[: result.num_train_passes]))
+        )
+        if config.loop.frozen_pass:
+            paused = np.concatenate(result.latencies[result.num_train_passes :])
+            print(row("  predictor, trainer paused", paused))
+        status = result.predictor_status
+        print(
+            f"  predictor's own handling of a command (last {min(1000, int(status['commands_served']))}): "
+            f"p50 {status['handling_p50_ms']} ms, p99 {status['handling_p99_ms']} ms"
+        )
+        print(
+            f"  RMSE per pass [mm]: {np.round(result.pass_rmse * 1e3, 2)}; unanswered "
+            f"{result.unanswered.tolist()}; trainer: {result.trainer_status['updates']} updates, "
+            f"{result.trainer_status['num_models']} models; load average {os.getloadavg()[0]:.1f}"
+        )
 
 
 if __name__ == "__main__":

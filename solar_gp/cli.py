@@ -400,8 +400,13 @@ def _import_ros(module: str):
 def _ros_node(args: argparse.Namespace) -> int:
     """Run one ROS node (predictor, trainer or sim-arm) until interrupted."""
     launch = _import_ros("launch")
+    scheduling = _import_ros("scheduling").Scheduling(
+        **({} if args.executor is None else {"executor": args.executor}),
+        fifo_priority=args.fifo_priority,
+        nice=args.nice,
+    )
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
-    return launch.spin_node(args.node, config, args.ros_args)
+    return launch.spin_node(args.node, config, args.ros_args, scheduling)
 
 
 def _ros_demo(args: argparse.Namespace) -> int:
@@ -410,6 +415,12 @@ def _ros_demo(args: argparse.Namespace) -> int:
 
     demo = _import_ros("demo")
     launch = _import_ros("launch")
+    scheduling = _import_ros("scheduling")
+    predictor = scheduling.Scheduling(
+        **({} if args.executor is None else {"executor": args.executor}), fifo_priority=args.fifo_priority
+    )
+    nodes = {"predictor": predictor, "trainer": scheduling.Scheduling(nice=args.trainer_nice)}
+    tester = scheduling.apply_scheduling(scheduling.Scheduling(fifo_priority=args.fifo_priority))
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="solar_gp_ros_"))
     domain_id = launch.default_domain_id() if args.domain_id is None else args.domain_id
@@ -417,8 +428,15 @@ def _ros_demo(args: argparse.Namespace) -> int:
         f"case '{config.name}' over ROS 2 (domain {domain_id}, discovery on this host only); node logs in "
         f"{workdir}"
     )
+    print(
+        f"predictor on the {predictor.executor} executor at "
+        f"{'SCHED_FIFO ' + str(predictor.fifo_priority) if predictor.fifo_priority else 'normal priority'}, "
+        f"trainer at nice {args.trainer_nice}, tester at {tester}"
+    )
     try:
-        result = demo.run_demo(config, workdir, domain_id=domain_id, init_timeout=args.timeout)
+        result = demo.run_demo(
+            config, workdir, domain_id=domain_id, init_timeout=args.timeout, scheduling=nodes
+        )
     except launch.NodeFailure as err:
         print(f"solar-gp ros demo failed: {err}", file=sys.stderr)
         return 1
@@ -453,6 +471,10 @@ def _add_ros_parser(commands) -> None:
     ):
         node = nodes.add_parser(name, help=text, description=text, formatter_class=_HelpFormatter)
         node.add_argument("--config", help="a case YAML (default: the built-in case)")
+        _add_scheduling_arguments(node)
+        node.add_argument(
+            "--nice", type=int, default=0, help="the process's nice value, -20..19 (lower runs first)"
+        )
         node.add_argument(
             "ros_args", nargs="*", help="after --: ROS arguments, e.g. -- --ros-args -p rate_hz:=100"
         )
@@ -462,6 +484,22 @@ def _add_ros_parser(commands) -> None:
     demo.add_argument("--domain-id", type=int, help="the demo's ROS domain id (default: from the process id)")
     demo.add_argument("--workdir", help="for the nodes' logs and the checkpoint (default: a new temp dir)")
     demo.add_argument("--timeout", type=float, default=180.0, help="seconds to wait for the first model")
+    _add_scheduling_arguments(demo, owner="the predictor's", runs="the predictor and the tester")
+    demo.add_argument("--trainer-nice", type=int, default=10, help="the trainer's nice value")
+
+
+def _add_scheduling_arguments(parser, *, owner: str = "the node's", runs: str = "the node") -> None:
+    """A ``ros`` command's ``--executor`` and ``--fifo-priority`` (docs/ros.md, "Latency")."""
+    parser.add_argument(
+        "--executor",
+        help=f"{owner} executor: multi-threaded or single-threaded (default: multi-threaded)",
+    )
+    parser.add_argument(
+        "--fifo-priority",
+        type=int,
+        help=f"run {runs} at this SCHED_FIFO real-time priority, 1..99 (needs CAP_SYS_NICE; a warning "
+        "if not permitted)",
+    )
 
 
 # ------------------------------------------------------------------------------ bench scenarios

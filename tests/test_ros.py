@@ -5,6 +5,7 @@ Every graph runs on its own domain id with discovery kept on this host (``isolat
 start them as processes of their own (``NodeProcess``), as a robot would run them.
 """
 
+import functools
 import math
 import os
 import signal
@@ -45,6 +46,7 @@ from solar_gp.ros.messages import (
 from solar_gp.ros.pairing import TimestampPairer
 from solar_gp.ros.parameters import predictor_defaults, sim_arm_defaults, trainer_defaults
 from solar_gp.ros.predictor import SNAPSHOT_QOS
+from solar_gp.ros.scheduling import EXECUTORS, Scheduling, current_scheduling, make_executor
 from solar_gp.ros.status import status_values
 
 PENTAGON = os.path.join(os.path.dirname(__file__), os.pardir, "configs", "table1", "pentagon.yaml")
@@ -192,6 +194,89 @@ def test_parameter_defaults_come_from_the_config():
     assert arm["initial_positions"] == list(config.q0)
     assert trainer["joint_states_topic"] == "joint_states" and predictor["target_topic"] == "solar_gp/target"
     assert trainer["max_restarts"] == config.loop.max_restarts
+
+
+# ---------------------------------------------------------------------------------------- scheduling
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"executor": "static"}, "executor must be one of"),
+        ({"fifo_priority": 0}, r"fifo_priority must be None or an integer in 1\.\.99"),
+        ({"fifo_priority": 100}, r"fifo_priority must be None or an integer in 1\.\.99"),
+        ({"nice": 20}, r"nice must be an integer in -20\.\.19"),
+    ],
+)
+def test_scheduling_rejects_what_the_system_does_not_offer(options, match):
+    with pytest.raises(ValueError, match=match):
+        Scheduling(**options)
+
+
+def test_scheduling_becomes_the_node_commands_options():
+    from solar_gp.cli import build_parser
+
+    scheduling = Scheduling(executor="single-threaded", fifo_priority=40, nice=-2)
+    args = build_parser().parse_args(["ros", "predictor", *scheduling.arguments(), "--"])
+    assert (args.executor, args.fifo_priority, args.nice) == ("single-threaded", 40, -2)
+    assert "--fifo-priority" not in Scheduling().arguments()
+
+
+def test_every_executor_runs_a_node(graph):
+    context, helper, _, _ = graph
+    for name in EXECUTORS:
+        executor = make_executor(name, context=context)
+        node = Node(f"executor_probe_{name.replace('-', '_')}", context=context)
+        ticks = []
+        node.create_timer(0.01, functools.partial(ticks.append, 1))
+        executor.add_node(node)
+        deadline = time.monotonic() + 5.0
+        while len(ticks) < 3 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        node.destroy_node()
+        assert len(ticks) >= 3, name
+
+
+_SCHEDULING_PROBE = """
+import logging, os, sys
+logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(message)s")
+from solar_gp.ros.scheduling import Scheduling, apply_scheduling
+if sys.argv[1] == "refused":
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+    os.sched_setscheduler = os.setpriority = refuse
+print(apply_scheduling(Scheduling(fifo_priority=7, nice=-3)))
+print(apply_scheduling(Scheduling(nice=5)))
+"""
+
+
+def test_apply_scheduling_sets_the_policy_explicitly_and_warns_when_not_permitted():
+    """In child processes (a test must not change its own priority); a refusal is a clear warning."""
+
+    def probe(mode):
+        run = subprocess.run(
+            [sys.executable, "-c", _SCHEDULING_PROBE, mode], capture_output=True, text=True, timeout=60
+        )
+        assert run.returncode == 0, run.stderr
+        return run.stdout.splitlines(), run.stderr
+
+    permitted = (
+        subprocess.run(
+            [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(7))"]
+        ).returncode
+        == 0
+    )
+    lines, errors = probe("granted")
+    if permitted:  # then back to the normal policy: a FIFO parent's node does not stay FIFO
+        assert lines == ["SCHED_FIFO 7", "SCHED_OTHER nice 5"] and not errors
+    else:
+        assert lines[1] == "SCHED_OTHER nice 5" and "cannot run at SCHED_FIFO priority 7" in errors
+    lines, errors = probe("refused")
+    before = current_scheduling()
+    assert lines == [before, before]
+    assert "cannot run at SCHED_FIFO priority 7" in errors and "needs CAP_SYS_NICE" in errors
+    assert "cannot set nice 5" in errors
 
 
 # --------------------------------------------------------------------------- nodes in this process
@@ -345,7 +430,7 @@ def _small_pentagon(num_train_passes: int = 3) -> TeleopConfig:
 
 
 def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[float, float]:
-    ros = run_demo(config, tmp_path, domain_id=domain_id, niceness={})  # the trainer unniced, as in process
+    ros = run_demo(config, tmp_path, domain_id=domain_id, scheduling={})  # the trainer unniced, as in process
     assert ros.unanswered.sum() == 0
     in_process = run_case(config, config.seeds[0])
     print(

@@ -31,6 +31,7 @@ from ..metrics import rmse
 from .launch import NodeFailure, NodeProcess, isolated_environment, write_config
 from .messages import MessageError, joints_from_message, point_message, stamp_nanoseconds
 from .parameters import DEFAULT_RATE_HZ, TOPICS, robot_defaults
+from .scheduling import Scheduling
 from .status import status_values
 
 __all__ = ["TRAINER_NICENESS", "DemoResult", "DemoTester", "isolated_context", "run_demo"]
@@ -216,7 +217,7 @@ def run_demo(
     domain_id: int,
     init_timeout: float = 180.0,
     pause_timeout: float = 300.0,
-    niceness: dict[str, int] | None = None,
+    scheduling: dict[str, Scheduling] | None = None,
 ) -> DemoResult:
     """Run the demo on ``config`` in an isolated graph; the measurements.
 
@@ -226,14 +227,15 @@ def run_demo(
     :param domain_id: the ROS domain id of the demo's graph.
     :param init_timeout: seconds to wait for the predictor's first model.
     :param pause_timeout: seconds to wait for the trainer to learn what is left when it is paused.
-    :param niceness: the nice value added to each node's process, by kind (default: the trainer's
-        :data:`TRAINER_NICENESS`, the others' 0); a negative value needs the privilege to raise a
-        process's priority.
+    :param scheduling: each node process's executor and priority, by kind (``"sim-arm"``,
+        ``"trainer"``, ``"predictor"``; a kind not given gets :class:`~solar_gp.ros.scheduling.Scheduling`'s
+        defaults); default: the trainer at nice :data:`TRAINER_NICENESS`. The tester runs in this
+        process, at its priority.
     :raises NodeFailure: if a node process exits or a node does not do its part in time.
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    niceness = {"trainer": TRAINER_NICENESS} if niceness is None else niceness
+    scheduling = {"trainer": Scheduling(nice=TRAINER_NICENESS)} if scheduling is None else scheduling
     rate_hz = config.loop.rate_hz or DEFAULT_RATE_HZ
     config = replace(config, loop=replace(config.loop, rate_hz=rate_hz))
     config_path = write_config(config, workdir / "config.yaml")
@@ -248,7 +250,7 @@ def run_demo(
             environment=environment,
             log_path=workdir / f"{kind}.log",
             parameters=parameters[kind],
-            niceness=niceness.get(kind, 0),
+            scheduling=scheduling.get(kind),
         )
         for kind in parameters
     ]

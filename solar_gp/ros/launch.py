@@ -18,11 +18,12 @@ from pathlib import Path
 
 import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 
 from ..experiment.config import to_mapping
 from ..experiment.runner import TeleopConfig
 from .predictor import PredictorNode
+from .scheduling import Scheduling, apply_scheduling, make_executor
 from .sim_arm import SimArmNode
 from .trainer import TrainerNode
 
@@ -70,21 +71,28 @@ def isolated_environment(domain_id: int, base: dict | None = None) -> dict[str, 
     }
 
 
-def spin_node(kind: str, config: TeleopConfig, ros_args: list[str]) -> int:
+def spin_node(
+    kind: str, config: TeleopConfig, ros_args: list[str], scheduling: Scheduling | None = None
+) -> int:
     """Run the node ``kind`` (a key of :data:`NODES`) until interrupted; the exit code.
 
-    The node runs on a two-thread executor (a predictor decodes snapshots beside its commands), and
-    Python switches threads every :data:`SWITCH_INTERVAL` s, so a thread in pure-Python work holds up
-    a command by no more than that.
+    The process takes ``scheduling``'s priority before ROS starts (so the middleware's threads have
+    it too) and runs the node on its executor. Python switches threads every
+    :data:`SWITCH_INTERVAL` s, so a thread in pure-Python work (a predictor decoding a snapshot) holds
+    up a command by no more than that.
 
     :param ros_args: ROS command-line arguments (``--ros-args -p name:=value -r from:=to ...``).
+    :param scheduling: the executor and priority (default: :class:`Scheduling`'s defaults).
     """
+    scheduling = Scheduling() if scheduling is None else scheduling
+    in_effect = apply_scheduling(scheduling)
     rclpy.init(args=["solar-gp", *ros_args])
     sys.setswitchinterval(SWITCH_INTERVAL)
     node = None
     try:
         node = NODES[kind](config)
-        rclpy.spin(node, executor=MultiThreadedExecutor(num_threads=2))
+        node.get_logger().info(f"running on the {scheduling.executor} executor at {in_effect}")
+        rclpy.spin(node, executor=make_executor(scheduling.executor))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -112,8 +120,8 @@ class NodeProcess:
     :param environment: the child's environment (e.g. :func:`isolated_environment`).
     :param log_path: where the node's output goes.
     :param parameters: ROS parameters of the node, by name.
-    :param niceness: added to the process's nice value (a trainer at 10 leaves the CPU to the
-        predictor when both need it).
+    :param scheduling: the node's executor and priority (a trainer at nice 10 leaves the CPU to the
+        predictor when both need it); default :class:`Scheduling`'s defaults.
     """
 
     def __init__(
@@ -124,13 +132,15 @@ class NodeProcess:
         environment: dict[str, str],
         log_path: str | os.PathLike,
         parameters: dict | None = None,
-        niceness: int = 0,
+        scheduling: Scheduling | None = None,
     ) -> None:
         if kind not in NODES:
             raise ValueError(f"kind must be one of {sorted(NODES)}, got {kind!r}")
         self.kind = kind
         self.log_path = Path(log_path)
-        arguments = [sys.executable, "-m", "solar_gp.cli", "ros", kind, "--config", str(config_path), "--"]
+        scheduling = Scheduling() if scheduling is None else scheduling
+        arguments = [sys.executable, "-m", "solar_gp.cli", "ros", kind, "--config", str(config_path)]
+        arguments += [*scheduling.arguments(), "--"]
         if parameters:
             arguments.append("--ros-args")
             for name, value in parameters.items():
@@ -142,7 +152,6 @@ class NodeProcess:
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=(lambda: os.nice(niceness)) if niceness else None,
             )
 
     @property

@@ -3,18 +3,19 @@
 The node holds the newest :class:`~solar_gp.local.snapshot.PredictorSnapshot` received on the snapshot
 topic (transient-local: a predictor started late gets the last one published) and answers every
 command on its own, whatever the trainer is doing. Until the first snapshot arrives it publishes no
-joint command, and says so in its log and its status.
+joint command, and says so in its log and its status. Snapshots are decoded in a thread of the node's
+own, so the executor's callbacks (the commands) never wait for a decode, whatever the executor.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -31,6 +32,7 @@ from .messages import (
     stamp_nanoseconds,
 )
 from .parameters import declare, predictor_defaults
+from .scheduling import current_scheduling
 from .status import OK, WARN, DropLog, status_message
 
 __all__ = ["SNAPSHOT_QOS", "PredictorNode"]
@@ -44,12 +46,12 @@ SNAPSHOT_QOS = QoSProfile(
 class PredictorNode(Node):
     """Answer each ``PointStamped`` target with a ``JointState`` command from the newest snapshot.
 
-    Snapshots are decoded in a callback group of their own: under a multi-threaded executor (as
-    ``solar-gp ros predictor`` runs it) a snapshot that takes long to decode does not hold up the
-    commands. The command carries the target's stamp (so a sender can match it to its target), the configured
-    joint names and the decoded angles clipped to the joint limits, optionally low-pass filtered from
-    the previous command. Targets that are not finite, unstamped or older than ``max_command_age`` are
-    dropped with a logged reason.
+    Snapshots are decoded in a thread of the node's own (their callback only hands the message over),
+    so a snapshot that takes long to decode does not hold up the commands, on any executor; the
+    snapshot in use is swapped whole. The command carries the target's stamp (so a sender can match it
+    to its target), the configured joint names and the decoded angles clipped to the joint limits,
+    optionally low-pass filtered from the previous command. Targets that are not finite, unstamped or
+    older than ``max_command_age`` are dropped with a logged reason.
 
     :param config: the teleoperation config whose robot gives the parameters' defaults.
     :param node_name: the ROS node name.
@@ -72,16 +74,11 @@ class PredictorNode(Node):
         self._handling_seconds: deque[float] = deque(maxlen=1000)
         self.num_snapshots = 0
         self.drops = DropLog(self.get_logger())
+        self._decoder = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{node_name}_decoder")
         s = self.settings
         self._command_publisher = self.create_publisher(JointState, s.joint_command_topic, 10)
         self._status_publisher = self.create_publisher(DiagnosticStatus, s.predictor_status_topic, 10)
-        self.create_subscription(
-            UInt8MultiArray,
-            s.snapshot_topic,
-            self._on_snapshot,
-            SNAPSHOT_QOS,
-            callback_group=MutuallyExclusiveCallbackGroup(),
-        )
+        self.create_subscription(UInt8MultiArray, s.snapshot_topic, self._on_snapshot, SNAPSHOT_QOS)
         self.create_subscription(PointStamped, s.target_topic, self._on_target, 10)
         self.create_timer(1.0 / s.status_rate_hz, self.publish_status)
         self.get_logger().info(
@@ -96,6 +93,16 @@ class PredictorNode(Node):
         return (time.time_ns() - self._snapshot_source_ns) * 1e-9
 
     def _on_snapshot(self, message: UInt8MultiArray, info) -> None:
+        self._decoder.submit(self._decode, message, info["source_timestamp"]).add_done_callback(self._decoded)
+
+    def _decoded(self, future) -> None:
+        """Log what a decode raised beyond a bad message (the thread would otherwise keep it silent)."""
+        if not future.cancelled() and future.exception() is not None:
+            error = future.exception()
+            self.get_logger().error(f"decoding a snapshot failed: {type(error).__name__}: {error}")
+
+    def _decode(self, message: UInt8MultiArray, source_ns: int) -> None:
+        """In the decoder thread: check and decode a snapshot, then serve it."""
         try:
             snapshot = snapshot_from_message(message)
         except MessageError as err:
@@ -111,7 +118,7 @@ class PredictorNode(Node):
             return
         first = self.snapshot is None
         self.snapshot = snapshot
-        self._snapshot_source_ns = info["source_timestamp"]
+        self._snapshot_source_ns = source_ns
         self.num_snapshots += 1
         if first:
             self.get_logger().info(f"first model received ({snapshot.num_models} local model(s)): serving")
@@ -141,6 +148,11 @@ class PredictorNode(Node):
         self.num_served += 1
         self._handling_seconds.append(time.perf_counter() - start)
 
+    def destroy_node(self) -> None:
+        """Stop the decoder thread (after the snapshot it decodes, if any), then the node."""
+        self._decoder.shutdown(cancel_futures=True)
+        super().destroy_node()
+
     def publish_status(self) -> None:
         """Publish the predictor's status: whether it has a model, its age, whether it is stale."""
         age = self.snapshot_age
@@ -167,6 +179,7 @@ class PredictorNode(Node):
             "snapshots_received": self.num_snapshots,
             "trainer_publishers": trainers,
             "commands_served": self.num_served,
+            "scheduling": current_scheduling(),
             **_percentiles_ms("handling", self._handling_seconds),
             **self.drops.values(),
         }
