@@ -17,10 +17,11 @@ Setups (see docs/ros.md, "Latency"):
 - ``default``: the predictor on the multi-threaded executor at normal priority;
 - ``single``: the predictor on the single-threaded executor, at normal priority;
 - ``realtime``: the predictor on the single-threaded executor at SCHED_FIFO ``--fifo-priority``, the
-  tester and the echo node too.
+  tester and the echo node too;
+- ``realtime-multi``: as ``realtime``, on the multi-threaded executor.
 
     python scripts/bench_ros_latency.py [--config configs/table1/pentagon.yaml] [--rate 50]
-        [--setups default,single,realtime] [--fifo-priority 50] [--trainer-nice 10]
+        [--setups default,single,realtime,realtime-multi] [--fifo-priority 50] [--trainer-nice 10]
 """
 
 import argparse
@@ -52,6 +53,7 @@ SETUPS = {
     "default": lambda priority: Scheduling(),
     "single": lambda priority: Scheduling(executor="single-threaded"),
     "realtime": lambda priority: Scheduling(executor="single-threaded", fifo_priority=priority),
+    "realtime-multi": lambda priority: Scheduling(executor="multi-threaded", fifo_priority=priority),
 }
 """The predictor's scheduling in each setup, given ``--fifo-priority``."""
 

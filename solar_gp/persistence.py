@@ -33,7 +33,7 @@ import paramz
 
 from .gp import OSGPR, StreamingPrior, linalg
 from .local.partition import Partition
-from .local.snapshot import PredictorSnapshot
+from .local.snapshot import PredictorSnapshot, RBFKernels
 from .local.solar import SolarGP, _State
 
 logger = logging.getLogger(__name__)
@@ -603,11 +603,9 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
     kernel = _field(meta, "kernel", dict)
     kind = _field(kernel, "type", str)
     if kind == "RBF":
-        return PredictorSnapshot.from_arrays(
-            kern_variance=reader.array(_field(kernel, "variance", str), 1),
-            lengthscale=reader.array(_field(kernel, "lengthscale", str), 2),
-            **common,
-        )
+        variance = reader.array(_field(kernel, "variance", str), 1)
+        lengthscale = reader.array(_field(kernel, "lengthscale", str), 2)
+        return PredictorSnapshot(kernels=RBFKernels(variance, lengthscale), **common)
     if kind == "GPy":
         kernels = [_decode_gpy(item, reader, GPy.kern.Kern) for item in _field(kernel, "kernels", list)]
         return PredictorSnapshot(kernels=kernels, **common)

@@ -238,7 +238,7 @@ SNAPSHOT_DAMAGES = {
         lambda meta, arrays: set_array("snapshot.kernel.lengthscale", -arrays["snapshot.kernel.lengthscale"])(
             meta, arrays
         ),
-        "lengthscale must be",
+        "lengthscales must be",
     ),
     "unknown kernel type": (
         lambda meta, arrays: meta["kernel"].update(type="Matern"),

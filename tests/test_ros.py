@@ -30,7 +30,7 @@ from solar_gp.local import SolarGP
 from solar_gp.local.snapshot import PredictorSnapshot
 from solar_gp.ros import PredictorNode, TrainerNode
 from solar_gp.ros.demo import DemoTester, isolated_context, run_demo
-from solar_gp.ros.launch import NodeFailure, NodeProcess, isolated_environment, write_config
+from solar_gp.ros.launch import NodeFailure, NodeProcess, isolated_environment, start_nodes, write_config
 from solar_gp.ros.messages import (
     MessageError,
     check_age,
@@ -238,6 +238,12 @@ def test_every_executor_runs_a_node(graph):
         assert len(ticks) >= 3, name
 
 
+def _fifo_permitted(priority: int) -> bool:
+    """Whether a process started here may take SCHED_FIFO ``priority`` (tried in a child process)."""
+    code = f"import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({priority}))"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+
+
 _SCHEDULING_PROBE = """
 import logging, os, sys
 logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(message)s")
@@ -261,14 +267,8 @@ def test_apply_scheduling_sets_the_policy_explicitly_and_warns_when_not_permitte
         assert run.returncode == 0, run.stderr
         return run.stdout.splitlines(), run.stderr
 
-    permitted = (
-        subprocess.run(
-            [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(7))"]
-        ).returncode
-        == 0
-    )
     lines, errors = probe("granted")
-    if permitted:  # then back to the normal policy: a FIFO parent's node does not stay FIFO
+    if _fifo_permitted(7):  # then back to the normal policy: a FIFO parent's node does not stay FIFO
         assert lines == ["SCHED_FIFO 7", "SCHED_OTHER nice 5"] and not errors
     else:
         assert lines[1] == "SCHED_OTHER nice 5" and "cannot run at SCHED_FIFO priority 7" in errors
@@ -528,22 +528,18 @@ def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts
     config_path = write_config(config, tmp_path / "config.yaml")
     environment = isolated_environment(_domain(5))
     parameters = {"sim-arm": {}, "trainer": {"max_restarts": 1}, "predictor": {}}
-    processes = [
-        NodeProcess(
-            kind,
-            config_path,
-            environment=environment,
-            log_path=tmp_path / f"{kind}.log",
-            parameters=parameters[kind],
-        )
-        for kind in parameters
-    ]
+    scheduling = {"predictor": Scheduling(executor="single-threaded", fifo_priority=10)}
+    processes = start_nodes(
+        config_path, parameters, environment=environment, log_dir=tmp_path, scheduling=scheduling
+    )
     try:
         with isolated_context(_domain(5)) as context:
             tester = DemoTester(config, processes=processes, context=context)
             status = lambda: tester.status["trainer"]  # noqa: E731
             count = lambda key: int(status().get(key) or 0)  # noqa: E731
             tester.spin_until(lambda: tester.status["predictor"].get("has_model") == "true", 120, "a model")
+            expected = "SCHED_FIFO 10" if _fifo_permitted(10) else "SCHED_OTHER nice 0"
+            assert tester.status["predictor"]["scheduling"] == expected  # the predictor's executor thread
             waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
             tester.stream(waypoints, 20.0)
             tester.spin_until(lambda: count("updates") >= 1 and status()["trainer_pid"], 60, "an update")

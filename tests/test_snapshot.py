@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from solar_gp.local.mixture import WEIGHTING_RULES, mixture_predict
-from solar_gp.local.snapshot import PredictorSnapshot
+from solar_gp.local.snapshot import PredictorSnapshot, RBFKernels
 
 TOL = {"rtol": 1e-10, "atol": 1e-10}
 RULE_OPTIONS = {rule: {"top_k": 2} if rule == "top_k" else {} for rule in WEIGHTING_RULES}
@@ -260,18 +260,20 @@ def rbf_arrays(models, output_scale=1.0):
         "woodbury_vector": [m.posterior.woodbury_vector / output_scale for m in models],
         "woodbury_inv": [m.posterior.woodbury_inv / s2 for m in models],
         "noise_variance": [s2 * m.likelihood.variance.item() for m in models],
-        "kern_variance": [s2 * m.kern.variance.item() for m in models],
-        "lengthscale": [np.broadcast_to(m.kern.lengthscale.values, (3,)) for m in models],
+        "kernels": RBFKernels(
+            [s2 * m.kern.variance.item() for m in models],
+            [np.broadcast_to(m.kern.lengthscale.values, (3,)) for m in models],
+        ),
     }
 
 
-def test_from_arrays_is_the_snapshot_from_models_bit_for_bit():
+def test_rbf_kernels_as_arrays_give_the_snapshot_from_models_bit_for_bit():
     models, centers, W = first(4, 2)
     options = {"weighting": "precision", "fallback_log_proximity": -2.0}
     expected = PredictorSnapshot.from_models(
         models[:3], centers[:3], W, output_scale=0.3, fallback=models[3], **options
     )
-    snapshot = PredictorSnapshot.from_arrays(centers[:3], W, **rbf_arrays(models, 0.3), **options)
+    snapshot = PredictorSnapshot(centers[:3], W, **rbf_arrays(models, 0.3), **options)
     assert snapshot.numpy_only and repr(snapshot) == repr(expected)
     X = queries(np.random.default_rng(12), centers, 50)
     for x in (X, X[:1]):
@@ -282,14 +284,14 @@ def test_from_arrays_is_the_snapshot_from_models_bit_for_bit():
 @pytest.mark.parametrize(
     "change, match",
     [
-        ({"kern_variance": [1.0, 1.0]}, r"kern_variance must be 3 positive numbers"),
-        ({"kern_variance": [1.0, 0.0, 1.0]}, r"kern_variance must be 3 positive numbers"),
-        ({"lengthscale": np.ones((3, 2))}, r"lengthscale must be \[3, 3\] positive numbers"),
-        ({"lengthscale": np.full((3, 3), np.nan)}, r"lengthscale must be \[3, 3\] positive numbers"),
+        ({"kernels": RBFKernels([1.0, 1.0], np.ones((3, 3)))}, "RBF variances must be 3 positive numbers"),
+        ({"kernels": RBFKernels([1.0, 0.0, 1.0], np.ones((3, 3)))}, "RBF variances must be 3 positive"),
+        ({"kernels": RBFKernels(np.ones(3), np.ones((3, 2)))}, r"lengthscales must be \[3, 3\] positive"),
+        ({"kernels": RBFKernels(np.ones(3), np.full((3, 3), np.nan))}, r"lengthscales must be \[3, 3\]"),
         ({"noise_variance": [0.1, -1.0, 0.1]}, "noise_variance must be 3 positive numbers"),
     ],
 )
-def test_from_arrays_rejects_bad_hyperparameters(change, match):
+def test_rbf_kernels_as_arrays_are_checked(change, match):
     models, centers, W = first(3, 1)
     with pytest.raises(ValueError, match=match):
-        PredictorSnapshot.from_arrays(centers, W, **{**rbf_arrays(models), **change})
+        PredictorSnapshot(centers, W, **{**rbf_arrays(models), **change})

@@ -15,6 +15,7 @@ which are then weighted by a rule of :mod:`solar_gp.local.mixture` and combined.
 """
 
 import threading
+from typing import NamedTuple
 
 import GPy
 import numpy as np
@@ -47,6 +48,35 @@ _DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_Kxx_noise", "_floor_
 """Attributes rebuilt from the state: precomputed arrays and the per-thread scratch space."""
 
 
+class RBFKernels(NamedTuple):
+    """The ARD RBF kernels of K models as plain arrays, for :class:`PredictorSnapshot` to build no GPy
+    object (what a loaded snapshot does, see docs/file-format.md).
+
+    :param variance: the kernels' variances, ``[K]``
+    :param lengthscale: the kernels' lengthscales, ``[K, d]``
+    """
+
+    variance: np.ndarray
+    lengthscale: np.ndarray
+
+    def checked(self, num_models: int, input_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(variance, lengthscale)`` as float arrays, checked to be positive, finite and of these sizes."""
+        variance = np.array(self.variance, dtype=float)
+        lengthscale = np.array(self.lengthscale, dtype=float)
+        if variance.shape != (num_models,) or not np.all(np.isfinite(variance) & (variance > 0)):
+            raise ValueError(
+                f"the RBF variances must be {num_models} positive numbers, got shape {variance.shape}"
+            )
+        if lengthscale.shape != (num_models, input_dim) or not np.all(
+            np.isfinite(lengthscale) & (lengthscale > 0)
+        ):
+            raise ValueError(
+                f"the RBF lengthscales must be [{num_models}, {input_dim}] positive numbers, got shape "
+                f"{lengthscale.shape}"
+            )
+        return variance, lengthscale
+
+
 class PredictorSnapshot:
     """Immutable local-model predictor evaluating all K sparse GPs with batched numpy.
 
@@ -54,8 +84,8 @@ class PredictorSnapshot:
     kernel values, so they contribute nothing. When every kernel is a ``GPy.kern.RBF`` (ARD or not, on
     all input dimensions) the snapshot holds numpy arrays only. For any other kernel it keeps copies of
     the GPy kernels and calls them to evaluate ``K(x, Z_k)``: such a snapshot is still immutable and
-    picklable but not numpy-only (see :attr:`numpy_only`), and slower. :meth:`from_arrays` builds a
-    numpy-only snapshot from RBF variances and lengthscales as arrays, without any GPy object.
+    picklable but not numpy-only (see :attr:`numpy_only`), and slower. Given :class:`RBFKernels`, the
+    RBF hyperparameters as arrays, it builds no GPy object at all.
 
     ``predict`` on a single query uses per-thread scratch buffers, so one numpy-only snapshot can serve
     several threads; the buffers are not part of the pickled state. GPy kernels cache their results and
@@ -67,7 +97,8 @@ class PredictorSnapshot:
     :param woodbury_vector: K arrays ``[M_k, R]``
     :param woodbury_inv: K arrays ``[M_k, M_k]``
     :param noise_variance: Gaussian likelihood variance of each model, ``[K]``
-    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
+    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference), or
+        :class:`RBFKernels`
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
     :param fallback_log_proximity: None, or a finite number: then there is one model more than centres,
@@ -90,85 +121,48 @@ class PredictorSnapshot:
         top_k=None,
         fallback_log_proximity=None,
     ):
-        kernels = list(kernels)
-        state = _checked_state(
-            centers,
-            W,
-            Z,
-            woodbury_vector,
-            woodbury_inv,
-            noise_variance,
-            weighting,
-            top_k,
-            fallback_log_proximity,
+        top_k = check_rule(weighting, top_k)
+        centers = as_matrix(centers, "centers", allow_empty=True)
+        input_dim = centers.shape[1]
+        if fallback_log_proximity is not None:
+            fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
+        num_models = centers.shape[0] + (fallback_log_proximity is not None)
+        W = _check_metric(W, input_dim)
+        Z, woodbury_vector, woodbury_inv = _check_posteriors(
+            Z, woodbury_vector, woodbury_inv, num_models, input_dim
         )
-        num_models, input_dim = state["_Z"].shape[0], state["_Z"].shape[2]
-        if len(kernels) != num_models:
-            raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
-        if all(_is_plain_rbf(k, input_dim) for k in kernels):
-            state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
-            state["_lengthscale"] = np.stack(
-                [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
-            )
+        noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
+        if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
+            raise ValueError(f"noise_variance must be {num_models} positive numbers")
+        state = {
+            "_centers": centers.copy(),
+            "_W": W.copy(),
+            "_num_inducing": np.array([z.shape[0] for z in Z]),
+            "_Z": _pad(Z, (input_dim,)),
+            "_woodbury_vector": _pad(woodbury_vector, (woodbury_vector[0].shape[1],)),
+            "_woodbury_inv": _pad(woodbury_inv, (None,)),
+            "_noise_variance": noise_variance,
+            "_kern_variance": None,
+            "_lengthscale": None,
+            "_kernels": None,
+            "_weighting": weighting,
+            "_top_k": top_k,
+            "_fallback_log_proximity": fallback_log_proximity,
+        }
+        if isinstance(kernels, RBFKernels):
+            state["_kern_variance"], state["_lengthscale"] = kernels.checked(num_models, input_dim)
         else:
-            state["_kernels"] = tuple(k.copy() for k in kernels)
+            kernels = list(kernels)
+            if len(kernels) != num_models:
+                raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
+            if all(_is_plain_rbf(k, input_dim) for k in kernels):
+                state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
+                state["_lengthscale"] = np.stack(
+                    [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
+                )
+            else:
+                state["_kernels"] = tuple(k.copy() for k in kernels)
         self.__setstate__(state)
-
-    @classmethod
-    def from_arrays(
-        cls,
-        centers,
-        W,
-        Z,
-        woodbury_vector,
-        woodbury_inv,
-        noise_variance,
-        kern_variance,
-        lengthscale,
-        *,
-        weighting="paper",
-        top_k=None,
-        fallback_log_proximity=None,
-    ):
-        """A numpy-only snapshot of models with RBF kernels given as arrays; builds no GPy object.
-
-        The arguments are those of the constructor, with each model's ARD RBF kernel given by its
-        variance and lengthscales (the snapshot a loaded file gives back, see docs/file-format.md).
-
-        :param kern_variance: the kernels' variances, ``[K]`` (``[K + 1]`` with a fallback expert)
-        :param lengthscale: the kernels' lengthscales, ``[K, d]`` (``[K + 1, d]``)
-        """
-        state = _checked_state(
-            centers,
-            W,
-            Z,
-            woodbury_vector,
-            woodbury_inv,
-            noise_variance,
-            weighting,
-            top_k,
-            fallback_log_proximity,
-        )
-        num_models, input_dim = state["_Z"].shape[0], state["_Z"].shape[2]
-        kern_variance = np.array(kern_variance, dtype=float)
-        lengthscale = np.array(lengthscale, dtype=float)
-        if kern_variance.shape != (num_models,) or not np.all(
-            np.isfinite(kern_variance) & (kern_variance > 0)
-        ):
-            raise ValueError(
-                f"kern_variance must be {num_models} positive numbers, got shape {kern_variance.shape}"
-            )
-        if lengthscale.shape != (num_models, input_dim) or not np.all(
-            np.isfinite(lengthscale) & (lengthscale > 0)
-        ):
-            raise ValueError(
-                f"lengthscale must be [{num_models}, {input_dim}] positive numbers, got shape "
-                f"{lengthscale.shape}"
-            )
-        state["_kern_variance"], state["_lengthscale"] = kern_variance, lengthscale
-        snapshot = cls.__new__(cls)
-        snapshot.__setstate__(state)
-        return snapshot
 
     @classmethod
     def from_models(
@@ -443,40 +437,6 @@ def _check_model(m):
         raise ValueError("models with an output normalizer are not supported")
     if getattr(m, "mean_function", None) is not None:
         raise ValueError("models with a mean function are not supported")
-
-
-def _checked_state(
-    centers, W, Z, woodbury_vector, woodbury_inv, noise_variance, weighting, top_k, fallback_log_proximity
-):
-    """The state of a snapshot from validated arguments, its kernel entries still ``None``."""
-    top_k = check_rule(weighting, top_k)
-    centers = as_matrix(centers, "centers", allow_empty=True)
-    input_dim = centers.shape[1]
-    if fallback_log_proximity is not None:
-        fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
-    num_models = centers.shape[0] + (fallback_log_proximity is not None)
-    W = _check_metric(W, input_dim)
-    Z, woodbury_vector, woodbury_inv = _check_posteriors(
-        Z, woodbury_vector, woodbury_inv, num_models, input_dim
-    )
-    noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
-    if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
-        raise ValueError(f"noise_variance must be {num_models} positive numbers")
-    return {
-        "_centers": centers.copy(),
-        "_W": W.copy(),
-        "_num_inducing": np.array([z.shape[0] for z in Z]),
-        "_Z": _pad(Z, (input_dim,)),
-        "_woodbury_vector": _pad(woodbury_vector, (woodbury_vector[0].shape[1],)),
-        "_woodbury_inv": _pad(woodbury_inv, (None,)),
-        "_noise_variance": noise_variance,
-        "_kern_variance": None,
-        "_lengthscale": None,
-        "_kernels": None,
-        "_weighting": weighting,
-        "_top_k": top_k,
-        "_fallback_log_proximity": fallback_log_proximity,
-    }
 
 
 def _check_posteriors(Z, woodbury_vector, woodbury_inv, num_models, input_dim):

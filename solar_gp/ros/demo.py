@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 
 from ..experiment.runner import TeleopConfig, build_robot, build_waypoints
 from ..metrics import rmse
-from .launch import NodeFailure, NodeProcess, isolated_environment, write_config
+from .launch import NodeFailure, isolated_environment, start_nodes, write_config
 from .messages import MessageError, joints_from_message, point_message, stamp_nanoseconds
 from .parameters import DEFAULT_RATE_HZ, TOPICS, robot_defaults
 from .scheduling import Scheduling
@@ -243,17 +243,9 @@ def run_demo(
     checkpoint = workdir / "trainer_model.npz"
     checkpoint.unlink(missing_ok=True)
     parameters = {"sim-arm": {}, "trainer": {"checkpoint_path": str(checkpoint)}, "predictor": {}}
-    processes = [
-        NodeProcess(
-            kind,
-            config_path,
-            environment=environment,
-            log_path=workdir / f"{kind}.log",
-            parameters=parameters[kind],
-            scheduling=scheduling.get(kind),
-        )
-        for kind in parameters
-    ]
+    processes = start_nodes(
+        config_path, parameters, environment=environment, log_dir=workdir, scheduling=scheduling
+    )
     try:
         with isolated_context(domain_id) as context:
             tester = DemoTester(config, processes=processes, context=context)

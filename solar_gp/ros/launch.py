@@ -35,6 +35,7 @@ __all__ = [
     "default_domain_id",
     "isolated_environment",
     "spin_node",
+    "start_nodes",
     "write_config",
 ]
 
@@ -199,6 +200,34 @@ class NodeProcess:
         """SIGKILL the node's process group: the node and whatever it started that is still alive."""
         with contextlib.suppress(ProcessLookupError):
             os.killpg(self._process.pid, signal.SIGKILL)
+
+
+def start_nodes(
+    config_path: str | os.PathLike,
+    parameters: dict[str, dict],
+    *,
+    environment: dict[str, str],
+    log_dir: str | os.PathLike,
+    scheduling: dict[str, Scheduling] | None = None,
+) -> list[NodeProcess]:
+    """A :class:`NodeProcess` for each kind ``parameters`` names, in its order.
+
+    :param parameters: each node's ROS parameters, by kind (``{}`` for none).
+    :param log_dir: where each node's log goes, as ``<kind>.log``.
+    :param scheduling: the executor and priority of each node, by kind (default: the defaults).
+    """
+    scheduling = scheduling or {}
+    return [
+        NodeProcess(
+            kind,
+            config_path,
+            environment=environment,
+            log_path=Path(log_dir) / f"{kind}.log",
+            parameters=node_parameters,
+            scheduling=scheduling.get(kind),
+        )
+        for kind, node_parameters in parameters.items()
+    ]
 
 
 def _parameter_text(value) -> str:
