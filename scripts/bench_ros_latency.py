@@ -44,7 +44,7 @@ from solar_gp.experiment.runner import TeleopConfig, build_robot, build_waypoint
 from solar_gp.ros.demo import TRAINER_NICENESS, DemoTester, isolated_context, run_demo
 from solar_gp.ros.launch import isolated_environment
 from solar_gp.ros.parameters import TOPICS
-from solar_gp.ros.scheduling import Scheduling, apply_scheduling, make_executor
+from solar_gp.ros.scheduling import Scheduling, apply_scheduling, make_executor, scheduled
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -152,10 +152,15 @@ def main():
     print(f"{'command -> joint command [ms]':44s} {'p50':>8s} {'p99':>8s} {'max':>8s} {'count':>8s}")
     for setup in setups:
         predictor = SETUPS[setup](args.fifo_priority)
-        tester = apply_scheduling(replace(predictor, executor="single-threaded"))
-        floor = floor_latencies(config, args.domain_id, rate_hz, num_passes, predictor)
+        tester_scheduling = Scheduling(fifo_priority=predictor.fifo_priority)
+        with scheduled(tester_scheduling) as tester:
+            floor = floor_latencies(config, args.domain_id, rate_hz, num_passes, predictor)
         with tempfile.TemporaryDirectory(prefix="solar_gp_ros_bench_") as workdir:
-            scheduling = {"trainer": Scheduling(nice=args.trainer_nice), "predictor": predictor}
+            scheduling = {
+                "trainer": Scheduling(nice=args.trainer_nice),
+                "predictor": predictor,
+                "tester": tester_scheduling,
+            }
             result = run_demo(config, workdir, domain_id=args.domain_id + 1, scheduling=scheduling)
         label = (
             f"[{setup}: {predictor.executor}, {result.predictor_status.get('scheduling')}; tester {tester}]"

@@ -419,8 +419,11 @@ def _ros_demo(args: argparse.Namespace) -> int:
     predictor = scheduling.Scheduling(
         **({} if args.executor is None else {"executor": args.executor}), fifo_priority=args.fifo_priority
     )
-    nodes = {"predictor": predictor, "trainer": scheduling.Scheduling(nice=args.trainer_nice)}
-    tester = scheduling.apply_scheduling(scheduling.Scheduling(fifo_priority=args.fifo_priority))
+    nodes = {
+        "predictor": predictor,
+        "trainer": scheduling.Scheduling(nice=args.trainer_nice),
+        "tester": scheduling.Scheduling(fifo_priority=args.fifo_priority),
+    }
     config = load_config(TeleopConfig, args.config) if args.config else TeleopConfig()
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="solar_gp_ros_"))
     domain_id = launch.default_domain_id() if args.domain_id is None else args.domain_id
@@ -428,10 +431,10 @@ def _ros_demo(args: argparse.Namespace) -> int:
         f"case '{config.name}' over ROS 2 (domain {domain_id}, discovery on this host only); node logs in "
         f"{workdir}"
     )
+    priority = "normal priority" if args.fifo_priority is None else f"SCHED_FIFO {args.fifo_priority}"
     print(
-        f"predictor on the {predictor.executor} executor at "
-        f"{'SCHED_FIFO ' + str(predictor.fifo_priority) if predictor.fifo_priority else 'normal priority'}, "
-        f"trainer at nice {args.trainer_nice}, tester at {tester}"
+        f"predictor on the {predictor.executor} executor at {priority} (the tester too), trainer at nice "
+        f"{args.trainer_nice}"
     )
     try:
         result = demo.run_demo(
@@ -444,6 +447,7 @@ def _ros_demo(args: argparse.Namespace) -> int:
     last = "last is frozen" if config.loop.frozen_pass else "no frozen pass"
     print(f"RMSE per pass [mm] {passes} ({last}); unanswered commands per pass {result.unanswered.tolist()}")
     trainer = result.trainer_status
+    print(f"predictor ran at {result.predictor_status.get('scheduling')}")
     print(
         f"trainer: {trainer.get('updates')} updates, {trainer.get('num_models')} local model(s), "
         f"{trainer.get('learned_pairs')} pairs learned, {trainer.get('snapshots_published')} snapshots"

@@ -222,20 +222,21 @@ def test_scheduling_becomes_the_node_commands_options():
     assert "--fifo-priority" not in Scheduling().arguments()
 
 
-def test_every_executor_runs_a_node(graph):
-    context, helper, _, _ = graph
-    for name in EXECUTORS:
-        executor = make_executor(name, context=context)
-        node = Node(f"executor_probe_{name.replace('-', '_')}", context=context)
-        ticks = []
-        node.create_timer(0.01, functools.partial(ticks.append, 1))
-        executor.add_node(node)
-        deadline = time.monotonic() + 5.0
-        while len(ticks) < 3 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        executor.shutdown()
-        node.destroy_node()
-        assert len(ticks) >= 3, name
+def test_every_executor_runs_a_node():
+    with isolated_context(_domain(0)) as context:
+        for name in EXECUTORS:
+            executor = make_executor(name, context=context)
+            node = Node(f"executor_probe_{name.replace('-', '_')}", context=context)
+            ticks = []
+            node.create_timer(0.01, functools.partial(ticks.append, 1))
+            executor.add_node(node)
+            deadline = time.monotonic() + 5.0
+            while len(ticks) < 3 and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            executor.remove_node(node)  # before the executor stops, so that no task of it is left
+            node.destroy_node()
+            executor.shutdown()
+            assert len(ticks) >= 3, name
 
 
 def _fifo_permitted(priority: int) -> bool:
@@ -247,13 +248,17 @@ def _fifo_permitted(priority: int) -> bool:
 _SCHEDULING_PROBE = """
 import logging, os, sys
 logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(message)s")
-from solar_gp.ros.scheduling import Scheduling, apply_scheduling
+from solar_gp.ros.scheduling import Scheduling, apply_scheduling, current_scheduling, scheduled
 if sys.argv[1] == "refused":
     def refuse(*args):
         raise PermissionError(1, "Operation not permitted")
     os.sched_setscheduler = os.setpriority = refuse
 print(apply_scheduling(Scheduling(fifo_priority=7, nice=-3)))
 print(apply_scheduling(Scheduling(nice=5)))
+if sys.argv[1] == "granted":
+    with scheduled(Scheduling(fifo_priority=7)) as inside:
+        print(inside)
+    print(current_scheduling())
 """
 
 
@@ -269,9 +274,10 @@ def test_apply_scheduling_sets_the_policy_explicitly_and_warns_when_not_permitte
 
     lines, errors = probe("granted")
     if _fifo_permitted(7):  # then back to the normal policy: a FIFO parent's node does not stay FIFO
-        assert lines == ["SCHED_FIFO 7", "SCHED_OTHER nice 5"] and not errors
+        assert lines == ["SCHED_FIFO 7", "SCHED_OTHER nice 5", "SCHED_FIFO 7", "SCHED_OTHER nice 5"]
+        assert not errors
     else:
-        assert lines[1] == "SCHED_OTHER nice 5" and "cannot run at SCHED_FIFO priority 7" in errors
+        assert lines[1:] == ["SCHED_OTHER nice 5"] * 3 and "cannot run at SCHED_FIFO priority 7" in errors
     lines, errors = probe("refused")
     before = current_scheduling()
     assert lines == [before, before]
@@ -429,8 +435,16 @@ def _small_pentagon(num_train_passes: int = 3) -> TeleopConfig:
     return replace(config, loop=replace(config.loop, rate_hz=20.0))
 
 
+REALTIME = {
+    "predictor": Scheduling(executor="single-threaded", fifo_priority=50),
+    "tester": Scheduling(fifo_priority=50),
+    "trainer": Scheduling(nice=10),
+}
+"""The predictor and the tester at a real-time priority, the trainer niced (docs/ros.md, "Latency")."""
+
+
 def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[float, float]:
-    ros = run_demo(config, tmp_path, domain_id=domain_id, scheduling={})  # the trainer unniced, as in process
+    ros = run_demo(config, tmp_path, domain_id=domain_id, scheduling=REALTIME)
     assert ros.unanswered.sum() == 0
     in_process = run_case(config, config.seeds[0])
     print(
@@ -443,8 +457,10 @@ def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[
 @pytest.mark.slow
 def test_pentagon_learned_from_scratch_through_ros_tracks_as_well_as_the_parallel_runtime(tmp_path):
     """Slow: both runs learn in wall-clock time, so their frozen passes (about 0.1 mm at the package's
-    defaults) vary with the machine's load; at the defaults this comparison failed in 2 of 4 runs on a
-    2-core machine, so it runs with the reproduction runs (``-m slow``), not in the default suite."""
+    defaults) vary with the machine's load. With the predictor and the tester at normal priority it
+    failed in 2 of 4 runs on a loaded 2-core machine (late joint commands); at real-time priority
+    (``REALTIME``) it passed 4 of 4, the largest ratio 1.97: what remains is the spread of learning in
+    wall-clock time (docs/ros.md, "What was measured"). So it runs with the reproduction runs."""
     ros, in_process = _frozen_pass_ratio(_small_pentagon(), tmp_path, _domain(1))
     assert ros <= 2 * in_process
 

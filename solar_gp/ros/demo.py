@@ -31,7 +31,7 @@ from ..metrics import rmse
 from .launch import NodeFailure, isolated_environment, start_nodes, write_config
 from .messages import MessageError, joints_from_message, point_message, stamp_nanoseconds
 from .parameters import DEFAULT_RATE_HZ, TOPICS, robot_defaults
-from .scheduling import Scheduling
+from .scheduling import Scheduling, scheduled
 from .status import status_values
 
 __all__ = ["TRAINER_NICENESS", "DemoResult", "DemoTester", "isolated_context", "run_demo"]
@@ -229,8 +229,8 @@ def run_demo(
     :param pause_timeout: seconds to wait for the trainer to learn what is left when it is paused.
     :param scheduling: each node process's executor and priority, by kind (``"sim-arm"``,
         ``"trainer"``, ``"predictor"``; a kind not given gets :class:`~solar_gp.ros.scheduling.Scheduling`'s
-        defaults); default: the trainer at nice :data:`TRAINER_NICENESS`. The tester runs in this
-        process, at its priority.
+        defaults), and under ``"tester"`` the priority of this process (the tester's) while the demo
+        runs (default: unchanged); default: the trainer at nice :data:`TRAINER_NICENESS`.
     :raises NodeFailure: if a node process exits or a node does not do its part in time.
     """
     workdir = Path(workdir)
@@ -247,7 +247,7 @@ def run_demo(
         config_path, parameters, environment=environment, log_dir=workdir, scheduling=scheduling
     )
     try:
-        with isolated_context(domain_id) as context:
+        with scheduled(scheduling.get("tester")), isolated_context(domain_id) as context:
             tester = DemoTester(config, processes=processes, context=context)
             try:
                 return _stream_passes(tester, config, rate_hz, init_timeout, pause_timeout)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import signal
 import subprocess
@@ -38,6 +39,8 @@ __all__ = [
     "start_nodes",
     "write_config",
 ]
+
+logger = logging.getLogger(__name__)
 
 NODES = {"predictor": PredictorNode, "trainer": TrainerNode, "sim-arm": SimArmNode}
 """The node class of each ``solar-gp ros`` command."""
@@ -87,6 +90,11 @@ def spin_node(
     """
     scheduling = Scheduling() if scheduling is None else scheduling
     in_effect = apply_scheduling(scheduling)
+    if scheduling.fifo_priority is not None and scheduling.executor == "multi-threaded":
+        logger.warning(
+            "SCHED_FIFO with the multi-threaded executor measured slower than normal priority "
+            "(docs/ros.md, 'What was measured'): use --executor single-threaded"
+        )
     rclpy.init(args=["solar-gp", *ros_args])
     sys.setswitchinterval(SWITCH_INTERVAL)
     node = None

@@ -10,13 +10,14 @@ thread's policy and nice value pass to the threads and processes it starts). See
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from dataclasses import dataclass
 
 from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
 
-__all__ = ["EXECUTORS", "Scheduling", "apply_scheduling", "current_scheduling", "make_executor"]
+__all__ = ["EXECUTORS", "Scheduling", "apply_scheduling", "current_scheduling", "make_executor", "scheduled"]
 
 logger = logging.getLogger(__name__)
 
@@ -24,7 +25,7 @@ EXECUTORS = ("multi-threaded", "single-threaded")
 """The executors a node can run on: rclpy's ``MultiThreadedExecutor`` (two threads, callbacks handed
 to a thread pool) and ``SingleThreadedExecutor`` (callbacks run in the spinning thread, less overhead
 per message). rclpy's experimental ``EventsExecutor`` is not offered: in rclpy 9.1 it did not stop on
-SIGINT."""
+SIGINT and kept a core busy while idle."""
 
 _NICE_RANGE = (-20, 19)
 
@@ -107,6 +108,23 @@ def apply_scheduling(scheduling: Scheduling) -> str:
                 current_scheduling(),
             )
     return current_scheduling()
+
+
+@contextlib.contextmanager
+def scheduled(scheduling: Scheduling | None):
+    """:func:`apply_scheduling` for a ``with`` block (nothing for None), then the calling thread's
+    policy and nice value as they were; yields :func:`current_scheduling` inside the block."""
+    if scheduling is None:
+        yield current_scheduling()
+        return
+    policy, priority = os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
+    nice = os.getpriority(os.PRIO_PROCESS, 0)
+    try:
+        yield apply_scheduling(scheduling)
+    finally:
+        with contextlib.suppress(PermissionError):
+            os.sched_setscheduler(0, policy, os.sched_param(priority))
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
 
 
 def current_scheduling() -> str:
