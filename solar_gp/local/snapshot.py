@@ -51,13 +51,12 @@ _DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_Kxx_noise", "_floor_
 class RBFKernels(NamedTuple):
     """The ARD RBF kernels of K models as plain arrays, for :class:`PredictorSnapshot` to build no GPy
     object (what a loaded snapshot does, see docs/file-format.md).
-
-    :param variance: the kernels' variances, ``[K]``
-    :param lengthscale: the kernels' lengthscales, ``[K, d]``
     """
 
     variance: np.ndarray
+    """The kernels' variances, ``[K]``."""
     lengthscale: np.ndarray
+    """The kernels' lengthscales, ``[K, d]``."""
 
     def checked(self, num_models: int, input_dim: int) -> tuple[np.ndarray, np.ndarray]:
         """``(variance, lengthscale)`` as float arrays, checked to be positive, finite and of these sizes."""
