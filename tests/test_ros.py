@@ -5,8 +5,10 @@ Every graph runs on its own domain id with discovery kept on this host (``isolat
 start them as processes of their own (``NodeProcess``), as a robot would run them.
 """
 
+import functools
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -28,7 +30,7 @@ from solar_gp.local import SolarGP
 from solar_gp.local.snapshot import PredictorSnapshot
 from solar_gp.ros import PredictorNode, TrainerNode
 from solar_gp.ros.demo import DemoTester, isolated_context, run_demo
-from solar_gp.ros.launch import NodeFailure, NodeProcess, isolated_environment, write_config
+from solar_gp.ros.launch import NodeFailure, NodeProcess, isolated_environment, start_nodes, write_config
 from solar_gp.ros.messages import (
     MessageError,
     check_age,
@@ -44,12 +46,13 @@ from solar_gp.ros.messages import (
 from solar_gp.ros.pairing import TimestampPairer
 from solar_gp.ros.parameters import predictor_defaults, sim_arm_defaults, trainer_defaults
 from solar_gp.ros.predictor import SNAPSHOT_QOS
+from solar_gp.ros.scheduling import EXECUTORS, Scheduling, current_scheduling, make_executor
 from solar_gp.ros.status import status_values
 
 PENTAGON = os.path.join(os.path.dirname(__file__), os.pardir, "configs", "table1", "pentagon.yaml")
 
-_DOMAIN_BASE = os.getpid() % 10 * 5
-"""Each test run takes five domain ids of its own (0..49; the demo's default ids are 50..99)."""
+_DOMAIN_BASE = os.getpid() % 8 * 6
+"""Each test run takes six domain ids of its own (0..47; the demo's default ids are 50..99)."""
 
 
 def _domain(offset: int) -> int:
@@ -190,6 +193,96 @@ def test_parameter_defaults_come_from_the_config():
     assert trainer["min_batch"] == config.loop.train_every and trainer["num_init"] == config.loop.num_init
     assert arm["initial_positions"] == list(config.q0)
     assert trainer["joint_states_topic"] == "joint_states" and predictor["target_topic"] == "solar_gp/target"
+    assert trainer["max_restarts"] == config.loop.max_restarts
+
+
+# ---------------------------------------------------------------------------------------- scheduling
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"executor": "static"}, "executor must be one of"),
+        ({"fifo_priority": 0}, r"fifo_priority must be None or an integer in 1\.\.99"),
+        ({"fifo_priority": 100}, r"fifo_priority must be None or an integer in 1\.\.99"),
+        ({"nice": 20}, r"nice must be an integer in -20\.\.19"),
+    ],
+)
+def test_scheduling_rejects_what_the_system_does_not_offer(options, match):
+    with pytest.raises(ValueError, match=match):
+        Scheduling(**options)
+
+
+def test_scheduling_becomes_the_node_commands_options():
+    from solar_gp.cli import build_parser
+
+    scheduling = Scheduling(executor="single-threaded", fifo_priority=40, nice=-2)
+    args = build_parser().parse_args(["ros", "predictor", *scheduling.arguments(), "--"])
+    assert (args.executor, args.fifo_priority, args.nice) == ("single-threaded", 40, -2)
+    assert "--fifo-priority" not in Scheduling().arguments()
+
+
+def test_every_executor_runs_a_node():
+    with isolated_context(_domain(0)) as context:
+        for name in EXECUTORS:
+            executor = make_executor(name, context=context)
+            node = Node(f"executor_probe_{name.replace('-', '_')}", context=context)
+            ticks = []
+            node.create_timer(0.01, functools.partial(ticks.append, 1))
+            executor.add_node(node)
+            deadline = time.monotonic() + 5.0
+            while len(ticks) < 3 and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            executor.remove_node(node)  # before the executor stops, so that no task of it is left
+            node.destroy_node()
+            executor.shutdown()
+            assert len(ticks) >= 3, name
+
+
+def _fifo_permitted(priority: int) -> bool:
+    """Whether a process started here may take SCHED_FIFO ``priority`` (tried in a child process)."""
+    code = f"import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({priority}))"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+
+
+_SCHEDULING_PROBE = """
+import logging, os, sys
+logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(message)s")
+from solar_gp.ros.scheduling import Scheduling, apply_scheduling, current_scheduling, scheduled
+if sys.argv[1] == "refused":
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+    os.sched_setscheduler = os.setpriority = refuse
+print(apply_scheduling(Scheduling(fifo_priority=7, nice=-3)))
+print(apply_scheduling(Scheduling(nice=5)))
+if sys.argv[1] == "granted":
+    with scheduled(Scheduling(fifo_priority=7)) as inside:
+        print(inside)
+    print(current_scheduling())
+"""
+
+
+def test_apply_scheduling_sets_the_policy_explicitly_and_warns_when_not_permitted():
+    """In child processes (a test must not change its own priority); a refusal is a clear warning."""
+
+    def probe(mode):
+        run = subprocess.run(
+            [sys.executable, "-c", _SCHEDULING_PROBE, mode], capture_output=True, text=True, timeout=60
+        )
+        assert run.returncode == 0, run.stderr
+        return run.stdout.splitlines(), run.stderr
+
+    lines, errors = probe("granted")
+    if _fifo_permitted(7):  # then back to the normal policy: a FIFO parent's node does not stay FIFO
+        assert lines == ["SCHED_FIFO 7", "SCHED_OTHER nice 5", "SCHED_FIFO 7", "SCHED_OTHER nice 5"]
+        assert not errors
+    else:
+        assert lines[1:] == ["SCHED_OTHER nice 5"] * 3 and "cannot run at SCHED_FIFO priority 7" in errors
+    lines, errors = probe("refused")
+    before = current_scheduling()
+    assert lines == [before, before]
+    assert "cannot run at SCHED_FIFO priority 7" in errors and "needs CAP_SYS_NICE" in errors
+    assert "cannot set nice 5" in errors
 
 
 # --------------------------------------------------------------------------- nodes in this process
@@ -342,8 +435,16 @@ def _small_pentagon(num_train_passes: int = 3) -> TeleopConfig:
     return replace(config, loop=replace(config.loop, rate_hz=20.0))
 
 
+REALTIME = {
+    "predictor": Scheduling(executor="single-threaded", fifo_priority=50),
+    "tester": Scheduling(fifo_priority=50),
+    "trainer": Scheduling(nice=10),
+}
+"""The predictor and the tester at a real-time priority, the trainer niced (docs/ros.md, "Latency")."""
+
+
 def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[float, float]:
-    ros = run_demo(config, tmp_path, domain_id=domain_id, niceness={})  # the trainer unniced, as in process
+    ros = run_demo(config, tmp_path, domain_id=domain_id, scheduling=REALTIME)
     assert ros.unanswered.sum() == 0
     in_process = run_case(config, config.seeds[0])
     print(
@@ -356,8 +457,10 @@ def _frozen_pass_ratio(config: TeleopConfig, tmp_path, domain_id: int) -> tuple[
 @pytest.mark.slow
 def test_pentagon_learned_from_scratch_through_ros_tracks_as_well_as_the_parallel_runtime(tmp_path):
     """Slow: both runs learn in wall-clock time, so their frozen passes (about 0.1 mm at the package's
-    defaults) vary with the machine's load; at the defaults this comparison failed in 2 of 4 runs on a
-    2-core machine, so it runs with the reproduction runs (``-m slow``), not in the default suite."""
+    defaults) vary with the machine's load. With the predictor and the tester at normal priority it
+    failed in 2 of 4 runs on a loaded 2-core machine (late joint commands); at real-time priority
+    (``REALTIME``) it passed 4 of 4, the largest ratio 1.97: what remains is the spread of learning in
+    wall-clock time (docs/ros.md, "What was measured"). So it runs with the reproduction runs."""
     ros, in_process = _frozen_pass_ratio(_small_pentagon(), tmp_path, _domain(1))
     assert ros <= 2 * in_process
 
@@ -428,6 +531,66 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
             X = waypoints[::5]
             for a, b in zip(before.predict(X), resumed.predict(X)):
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+            tester.destroy_node()
+    finally:
+        for process in processes:
+            process.stop()
+
+
+def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts(tmp_path):
+    """The trainer process killed: the node restarts it with the pairs not yet learned, which it learns;
+    killed once more than ``max_restarts`` allows, the node gives up and says so, the predictor serves."""
+    config = _small_pentagon()
+    config_path = write_config(config, tmp_path / "config.yaml")
+    environment = isolated_environment(_domain(5))
+    parameters = {"sim-arm": {}, "trainer": {"max_restarts": 1}, "predictor": {}}
+    scheduling = {"predictor": Scheduling(executor="single-threaded", fifo_priority=10)}
+    processes = start_nodes(
+        config_path, parameters, environment=environment, log_dir=tmp_path, scheduling=scheduling
+    )
+    try:
+        with isolated_context(_domain(5)) as context:
+            tester = DemoTester(config, processes=processes, context=context)
+            status = lambda: tester.status["trainer"]  # noqa: E731
+            count = lambda key: int(status().get(key) or 0)  # noqa: E731
+            tester.spin_until(lambda: tester.status["predictor"].get("has_model") == "true", 120, "a model")
+            expected = "SCHED_FIFO 10" if _fifo_permitted(10) else "SCHED_OTHER nice 0"
+            assert tester.status["predictor"]["scheduling"] == expected  # the predictor's executor thread
+            waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
+            tester.stream(waypoints, 20.0)
+            tester.spin_until(lambda: count("updates") >= 1 and status()["trainer_pid"], 60, "an update")
+            for i in range(10):  # fewer than min_batch pairs wait once the arm stands still: get some
+                tester.spin_for(1.5)
+                if count("waiting_pairs"):
+                    break
+                tester.stream(waypoints[i : i + 1], 20.0)
+            first_pid, updates, waiting = count("trainer_pid"), count("updates"), count("waiting_pairs")
+            assert 0 < waiting < config.loop.train_every
+
+            os.kill(first_pid, signal.SIGKILL)
+            tester.spin_until(
+                lambda: count("trainer_restarts") == 1 and count("trainer_pid") not in (0, first_pid),
+                60,
+                "the node to restart its trainer",
+            )
+            assert count("trainer_faults") == 1 and "died" in status()["last_fault"]
+            assert status()["gave_up"] == "false" and count("resent_pairs") == waiting
+            tester.stream(waypoints, 20.0)
+            tester.spin_until(lambda: count("updates") > updates, 60, "an update of the restarted trainer")
+            learned_before = count("updated_pairs")
+
+            os.kill(count("trainer_pid"), signal.SIGKILL)
+            tester.spin_until(lambda: status().get("gave_up") == "true", 60, "the node to give up")
+            assert count("trainer_faults") == 2 and count("trainer_restarts") == 1
+            assert count("updated_pairs") >= learned_before > 0
+            # every pair sent to be learned was learned once, or is reported unlearned: none lost or doubled
+            assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
+            assert count("waiting_pairs") == 0 and status()["trainer_pid"] == ""
+            paused = count("paused_pairs")
+            _, _, unanswered = tester.stream(waypoints, 20.0)
+            assert unanswered == 0  # the predictor keeps serving the last snapshot
+            tester.spin_until(lambda: count("paused_pairs") > paused, 10, "pairs measured after giving up")
+            assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
             tester.destroy_node()
     finally:
         for process in processes:

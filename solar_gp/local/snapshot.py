@@ -15,6 +15,7 @@ which are then weighted by a rule of :mod:`solar_gp.local.mixture` and combined.
 """
 
 import threading
+from typing import NamedTuple
 
 import GPy
 import numpy as np
@@ -47,6 +48,34 @@ _DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_Kxx_noise", "_floor_
 """Attributes rebuilt from the state: precomputed arrays and the per-thread scratch space."""
 
 
+class RBFKernels(NamedTuple):
+    """The ARD RBF kernels of K models as plain arrays, for :class:`PredictorSnapshot` to build no GPy
+    object (what a loaded snapshot does, see docs/file-format.md).
+    """
+
+    variance: np.ndarray
+    """The kernels' variances, ``[K]``."""
+    lengthscale: np.ndarray
+    """The kernels' lengthscales, ``[K, d]``."""
+
+    def checked(self, num_models: int, input_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(variance, lengthscale)`` as float arrays, checked to be positive, finite and of these sizes."""
+        variance = np.array(self.variance, dtype=float)
+        lengthscale = np.array(self.lengthscale, dtype=float)
+        if variance.shape != (num_models,) or not np.all(np.isfinite(variance) & (variance > 0)):
+            raise ValueError(
+                f"the RBF variances must be {num_models} positive numbers, got shape {variance.shape}"
+            )
+        if lengthscale.shape != (num_models, input_dim) or not np.all(
+            np.isfinite(lengthscale) & (lengthscale > 0)
+        ):
+            raise ValueError(
+                f"the RBF lengthscales must be [{num_models}, {input_dim}] positive numbers, got shape "
+                f"{lengthscale.shape}"
+            )
+        return variance, lengthscale
+
+
 class PredictorSnapshot:
     """Immutable local-model predictor evaluating all K sparse GPs with batched numpy.
 
@@ -54,7 +83,8 @@ class PredictorSnapshot:
     kernel values, so they contribute nothing. When every kernel is a ``GPy.kern.RBF`` (ARD or not, on
     all input dimensions) the snapshot holds numpy arrays only. For any other kernel it keeps copies of
     the GPy kernels and calls them to evaluate ``K(x, Z_k)``: such a snapshot is still immutable and
-    picklable but not numpy-only (see :attr:`numpy_only`), and slower.
+    picklable but not numpy-only (see :attr:`numpy_only`), and slower. Given :class:`RBFKernels`, the
+    RBF hyperparameters as arrays, it builds no GPy object at all.
 
     ``predict`` on a single query uses per-thread scratch buffers, so one numpy-only snapshot can serve
     several threads; the buffers are not part of the pickled state. GPy kernels cache their results and
@@ -66,7 +96,8 @@ class PredictorSnapshot:
     :param woodbury_vector: K arrays ``[M_k, R]``
     :param woodbury_inv: K arrays ``[M_k, M_k]``
     :param noise_variance: Gaussian likelihood variance of each model, ``[K]``
-    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
+    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference), or
+        :class:`RBFKernels`
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
     :param fallback_log_proximity: None, or a finite number: then there is one model more than centers,
@@ -102,10 +133,6 @@ class PredictorSnapshot:
         noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
         if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
             raise ValueError(f"noise_variance must be {num_models} positive numbers")
-        kernels = list(kernels)
-        if len(kernels) != num_models:
-            raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
-
         state = {
             "_centers": centers.copy(),
             "_W": W.copy(),
@@ -121,13 +148,19 @@ class PredictorSnapshot:
             "_top_k": top_k,
             "_fallback_log_proximity": fallback_log_proximity,
         }
-        if all(_is_plain_rbf(k, input_dim) for k in kernels):
-            state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
-            state["_lengthscale"] = np.stack(
-                [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
-            )
+        if isinstance(kernels, RBFKernels):
+            state["_kern_variance"], state["_lengthscale"] = kernels.checked(num_models, input_dim)
         else:
-            state["_kernels"] = tuple(k.copy() for k in kernels)
+            kernels = list(kernels)
+            if len(kernels) != num_models:
+                raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
+            if all(_is_plain_rbf(k, input_dim) for k in kernels):
+                state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
+                state["_lengthscale"] = np.stack(
+                    [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
+                )
+            else:
+                state["_kernels"] = tuple(k.copy() for k in kernels)
         self.__setstate__(state)
 
     @classmethod

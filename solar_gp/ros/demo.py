@@ -28,9 +28,10 @@ from sensor_msgs.msg import JointState
 
 from ..experiment.runner import TeleopConfig, build_robot, build_waypoints
 from ..metrics import rmse
-from .launch import NodeFailure, NodeProcess, isolated_environment, write_config
+from .launch import NodeFailure, isolated_environment, start_nodes, write_config
 from .messages import MessageError, joints_from_message, point_message, stamp_nanoseconds
 from .parameters import DEFAULT_RATE_HZ, TOPICS, robot_defaults
+from .scheduling import Scheduling, scheduled
 from .status import status_values
 
 __all__ = ["TRAINER_NICENESS", "DemoResult", "DemoTester", "isolated_context", "run_demo"]
@@ -216,7 +217,7 @@ def run_demo(
     domain_id: int,
     init_timeout: float = 180.0,
     pause_timeout: float = 300.0,
-    niceness: dict[str, int] | None = None,
+    scheduling: dict[str, Scheduling] | None = None,
 ) -> DemoResult:
     """Run the demo on ``config`` in an isolated graph; the measurements.
 
@@ -226,14 +227,15 @@ def run_demo(
     :param domain_id: the ROS domain id of the demo's graph.
     :param init_timeout: seconds to wait for the predictor's first model.
     :param pause_timeout: seconds to wait for the trainer to learn what is left when it is paused.
-    :param niceness: the nice value added to each node's process, by kind (default: the trainer's
-        :data:`TRAINER_NICENESS`, the others' 0); a negative value needs the privilege to raise a
-        process's priority.
+    :param scheduling: each node process's executor and priority, by kind (``"sim-arm"``,
+        ``"trainer"``, ``"predictor"``; a kind not given gets :class:`~solar_gp.ros.scheduling.Scheduling`'s
+        defaults), and under ``"tester"`` the priority of this process (the tester's) while the demo
+        runs (default: unchanged); default: the trainer at nice :data:`TRAINER_NICENESS`.
     :raises NodeFailure: if a node process exits or a node does not do its part in time.
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    niceness = {"trainer": TRAINER_NICENESS} if niceness is None else niceness
+    scheduling = {"trainer": Scheduling(nice=TRAINER_NICENESS)} if scheduling is None else scheduling
     rate_hz = config.loop.rate_hz or DEFAULT_RATE_HZ
     config = replace(config, loop=replace(config.loop, rate_hz=rate_hz))
     config_path = write_config(config, workdir / "config.yaml")
@@ -241,19 +243,11 @@ def run_demo(
     checkpoint = workdir / "trainer_model.npz"
     checkpoint.unlink(missing_ok=True)
     parameters = {"sim-arm": {}, "trainer": {"checkpoint_path": str(checkpoint)}, "predictor": {}}
-    processes = [
-        NodeProcess(
-            kind,
-            config_path,
-            environment=environment,
-            log_path=workdir / f"{kind}.log",
-            parameters=parameters[kind],
-            niceness=niceness.get(kind, 0),
-        )
-        for kind in parameters
-    ]
+    processes = start_nodes(
+        config_path, parameters, environment=environment, log_dir=workdir, scheduling=scheduling
+    )
     try:
-        with isolated_context(domain_id) as context:
+        with scheduled(scheduling.get("tester")), isolated_context(domain_id) as context:
             tester = DemoTester(config, processes=processes, context=context)
             try:
                 return _stream_passes(tester, config, rate_hz, init_timeout, pause_timeout)
