@@ -7,7 +7,11 @@ described in docs/cli.md; "solar-gp COMMAND --help" gives each command's options
 from __future__ import annotations
 
 import argparse
+import csv
+import dataclasses
 import inspect
+import json
+import math
 import logging
 import sys
 from dataclasses import replace
@@ -35,6 +39,7 @@ from .experiment.sine import GrowingSineConfig, run_growing_sine
 from .experiment.sweep import execute_all, grid_runs, load_records, setting_label, summarize
 from .experiment.tables import mean_std
 from .local.solar import SOLAR_WEIGHTING_RULES
+from .teleop import UpdateBudget
 
 DEFAULT_COMMAND = "run"
 
@@ -597,6 +602,129 @@ def _add_scenarios_parser(benches) -> None:
     scenarios.add_argument("--dir", type=Path, default=SCENARIO_DIR, help="where the scenario files are")
 
 
+# ------------------------------------------------------------------------------ bench lag
+
+FIG5_CONFIG = Path("configs") / "fig5_baxter.yaml"
+"""The case ``bench lag`` runs by default (from the repository's root)."""
+
+
+def _bench_lag(args: argparse.Namespace) -> int:
+    """Run a case in the parallel runtime with its trainer slowed 1x, 2x, 4x, 8x, with and without a budget.
+
+    The trainer learns --factors times slower than the machine allows (after each update it sleeps
+    factor - 1 times the update's duration). Under "budget" each update learns at most --max-pairs
+    pairs (an even sub-sample of those pending, the rest later) and its optimiser iterations are cut
+    to keep it near --budget-seconds; under "none" nothing bounds it. One line per run: the frozen
+    and last training pass RMSE, the local models at the end, the updates and their median duration,
+    pairs and iterations, the most pairs an update learned while training ran, the pairs of the final
+    update (when training stops), and the median cost of the model checkpoint sent with each snapshot.
+    The runs are paced in wall-clock time: their figures depend on the machine's load.
+    """
+    if args.out is not None and args.out.suffix not in ROW_FILE_TYPES:
+        raise ValueError(f"--out must name a .json or a .csv file, got {str(args.out)!r}")
+    case = load_config(TeleopConfig, args.config)
+    if args.num_points is not None:
+        case = replace(case, trajectory=replace(case.trajectory, num_points=args.num_points))
+    if args.passes is not None:
+        case = replace(case, loop=replace(case.loop, num_train_passes=args.passes))
+    max_pairs = case.loop.max_batch if args.max_pairs is None else args.max_pairs or None
+    seconds = case.loop.update_budget if args.budget_seconds is None else args.budget_seconds or None
+    if "budget" in args.mode and max_pairs is None and seconds is None:
+        raise ValueError(
+            f"--mode budget needs a budget: {args.config} sets neither loop.max_batch nor "
+            "loop.update_budget; give --max-pairs or --budget-seconds"
+        )
+    budget = UpdateBudget(max_pairs=max_pairs, seconds=seconds, min_iters=args.min_iters)
+    budgets = {mode: budget if mode == "budget" else None for mode in dict.fromkeys(args.mode)}
+    pairs = "no cap" if max_pairs is None else f"{max_pairs} pairs"
+    target = "no time target" if seconds is None else f"{seconds:g} s"
+    print(
+        f"{case.name}: {case_waypoints(case).shape[0]} waypoints x {case.loop.num_train_passes} training "
+        f"passes at {case.loop.rate_hz:g} Hz, at least {case.loop.train_every} pairs an update; budget: "
+        f"{pairs}, {target} per update, at least {args.min_iters} iteration(s)"
+    )
+    print(
+        f"{'budget':>6s} {'slowdown':>8s} {'seed':>4s} {'frozen [mm]':>11s} {'last train [mm]':>15s} "
+        f"{'models':>6s} {'updates':>7s} {'update [s]':>10s} {'pairs':>5s} {'most':>5s} {'iters':>5s} {'final':>5s} "
+        f"{'ckpt [ms]':>9s} {'ckpt [kB]':>9s} {'faults':>6s} {'run [s]':>7s}"
+    )
+
+    def line(run: benchmarks.LagRun) -> None:
+        print(
+            f"{run.budget:>6s} {run.slowdown:8g} {run.seed:4d} {run.frozen_rmse * 1e3:11.2f} "
+            f"{run.last_train_pass_rmse * 1e3:15.2f} {run.num_models:6d} {run.num_updates:7d} "
+            f"{run.median_update_seconds:10.3f} {run.median_update_pairs:5.0f} {run.most_update_pairs:5d} "
+            f"{_figure(run.median_iterations):>5s} {run.final_update_pairs:5d} "
+            f"{run.median_checkpoint_seconds * 1e3:9.1f} {run.median_checkpoint_bytes / 1e3:9.0f} "
+            f"{run.num_faults:6d} {run.run_seconds:7.1f}",
+            flush=True,
+        )
+
+    runs = benchmarks.lag_benchmark(
+        case, budgets, slowdowns=args.factors, seeds=args.seeds or case.seeds[:1], progress=line
+    )
+    if args.out is not None:
+        print(f"wrote {_write_rows(args.out, runs)}")
+    return 0
+
+
+ROW_FILE_TYPES = (".json", ".csv")
+"""The files ``_write_rows`` writes, by suffix."""
+
+
+def _write_rows(path: Path, rows: list) -> Path:
+    """Write dataclass ``rows`` to ``path``: a JSON list of objects (.json) or a CSV table (.csv)."""
+    records = [dataclasses.asdict(row) for row in rows]
+    if path.suffix == ".json":
+        numbers = [{k: None if _is_nan(v) else v for k, v in record.items()} for record in records]
+        path.write_text(json.dumps(numbers, indent=1, allow_nan=False) + "\n")
+    else:
+        with path.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(records[0]) if records else [])
+            writer.writeheader()
+            writer.writerows(records)
+    return path
+
+
+def _is_nan(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
+
+
+def _add_lag_parser(benches) -> None:
+    """``solar-gp bench lag``: its own parser block."""
+    lag = _add_command(
+        benches, "lag", _bench_lag, "Fig. 5 with the trainer slowed 1x-8x, with and without an update budget"
+    )
+    lag.add_argument("--config", type=Path, default=FIG5_CONFIG, help="a case YAML with loop.rate_hz set")
+    lag.add_argument(
+        "--factors",
+        type=float,
+        nargs="+",
+        default=list(benchmarks.LAG_SLOWDOWNS),
+        help="the trainer's slow-down factors (1: unslowed)",
+    )
+    lag.add_argument("--seeds", type=int, nargs="+", help="seeds (default: the config's first)")
+    lag.add_argument(
+        "--mode",
+        nargs="+",
+        choices=("budget", "none"),
+        default=["budget", "none"],
+        help="with the update budget, without one, or both",
+    )
+    lag.add_argument(
+        "--max-pairs", type=int, help="the budget's most pairs per update, 0 for no cap (default: loop.max_batch)"
+    )
+    lag.add_argument(
+        "--budget-seconds",
+        type=float,
+        help="the budget's target update duration [s], 0 for none (default: loop.update_budget)",
+    )
+    lag.add_argument("--min-iters", type=int, default=1, help="the fewest iterations the budget allows an update")
+    lag.add_argument("--num-points", type=int, help="waypoints per pass (default: the config's)")
+    lag.add_argument("--passes", type=int, help="training passes (default: the config's)")
+    lag.add_argument("--out", type=Path, help="also write every run's figures to this .json or .csv file")
+
+
 def _defaults_of(function) -> dict:
     """The default of every keyword argument of ``function``, for the options that mirror them."""
     return {
@@ -724,7 +852,7 @@ def _add_bench(commands) -> None:
         formatter_class=_HelpFormatter,
     )
     benches = bench.add_subparsers(
-        dest="benchmark", required=True, metavar="{predict,update}", help="the benchmark to run"
+        dest="benchmark", required=True, metavar="{predict,update,scenarios,lag}", help="the benchmark to run"
     )
     predict = _add_command(benches, "predict", _bench_predict, "the snapshot's predict against GPy's")
     defaults = _defaults_of(benchmarks.predict_latency)
@@ -779,6 +907,7 @@ def _add_bench(commands) -> None:
     )
     update.add_argument("--seed", type=int, default=0, help="--compare: the run's seed")
     _add_scenarios_parser(benches)
+    _add_lag_parser(benches)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -293,3 +293,48 @@ def test_bench_update_compare_refuses_a_baseline_case(tmp_path, capsys):
     with pytest.raises(SystemExit):
         cli.main(["bench", "update", "--compare", "--config", str(path)])
     assert "needs SolarGP" in capsys.readouterr().err
+
+
+def small_parallel_case(tmp_path, **loop):
+    """The small case in the parallel runtime at 200 Hz, with ``loop`` settings added."""
+    path = small_case(tmp_path)
+    case = yaml.safe_load(path.read_text())
+    case["loop"].update(rate_hz=200.0, train_every=3, **loop)
+    path.write_text(yaml.safe_dump(case))
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".json", ".csv"])
+def test_bench_lag_runs_every_factor_and_budget_and_writes_the_figures(tmp_path, capsys, suffix):
+    import csv
+    import json
+
+    out = tmp_path / f"lag{suffix}"
+    argv = ["bench", "lag", "--config", str(small_parallel_case(tmp_path, max_batch=4)), "--factors", "1", "2"]
+    assert cli.main([*argv, "--seeds", "0", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "budget: 4 pairs, no time target per update" in printed and f"wrote {out}" in printed
+    if suffix == ".json":
+        rows = json.loads(out.read_text())
+    else:
+        with out.open() as handle:
+            rows = list(csv.DictReader(handle))
+    assert [(row["budget"], float(row["slowdown"])) for row in rows] == [
+        ("budget", 1.0),
+        ("budget", 2.0),
+        ("none", 1.0),
+        ("none", 2.0),
+    ]
+    assert all(int(row["most_update_pairs"]) <= 4 for row in rows if row["budget"] == "budget")
+    assert all(float(row["frozen_rmse"]) >= 0 and int(row["num_faults"]) == 0 for row in rows)
+
+
+def test_bench_lag_needs_a_budget_and_a_known_file_type(tmp_path, capsys):
+    path = small_parallel_case(tmp_path)
+    with pytest.raises(SystemExit):
+        cli.main(["bench", "lag", "--config", str(path), "--mode", "budget"])
+    assert "--mode budget needs a budget" in capsys.readouterr().err
+    argv = ["bench", "lag", "--config", str(path), "--factors", "1", "--mode", "none", "--out", "lag.txt"]
+    with pytest.raises(SystemExit):
+        cli.main(argv)
+    assert "--out must name a .json or a .csv file" in capsys.readouterr().err

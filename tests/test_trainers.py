@@ -122,3 +122,14 @@ def test_in_process_trainer_updates_every_train_every_pairs_and_closes_with_the_
     assert [r.learned for r in trainer.reports] == [(0, 1, 2, 3), (4, 5, 6, 7), (8, 9)]
     with pytest.raises(ValueError, match="closed"):
         trainer.submit([[0.0]], [[0.0]])
+
+
+def test_a_cap_below_the_batch_an_update_waits_for_is_warned_of(caplog):
+    with caplog.at_level("WARNING", logger="solar_gp.teleop.trainers"):
+        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=9))
+    assert "max_pairs (9) is below the batch an update waits for (10)" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="solar_gp.teleop.trainers"):
+        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=10))
+        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(seconds=1.0))
+    assert caplog.text == ""

@@ -9,14 +9,18 @@ their measurements and leave printing to the caller (``solar-gp bench``).
   (:class:`solar_gp.baselines.BatchSGPR`) after more and more pairs.
 - :func:`update_comparison`: the SolarGP updates of teleoperation cases replayed through GPy's
   training path and through the lean path (:mod:`solar_gp.gp.lean`), from the same models and data.
+- :func:`lag_benchmark`: a parallel-runtime case (Fig. 5) with its trainer slowed artificially, with
+  and without an update budget (docs/runtime.md, "Stability under lag").
 """
 
 from __future__ import annotations
 
 import copy
 import gc
+import math
 import statistics
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import GPy
@@ -27,8 +31,9 @@ from ..gp.lean import lean_path
 from ..local.mixture import mixture_predict
 from ..local.snapshot import PredictorSnapshot
 from ..local.solar import SolarGP, mixture_rule
-from ..teleop import run_teleop
-from .runner import TeleopConfig, build_robot, build_waypoints
+from ..teleop import Trainer, UpdateBudget, run_teleop, teleoperate
+from ..teleop.loop import prepare_run
+from .runner import TeleopConfig, build_model, build_robot, build_waypoints, case_waypoints, run_options
 
 
 @dataclass(frozen=True)
@@ -294,3 +299,107 @@ def update_comparison(cases: list[TeleopConfig], *, seed: int = 0) -> list[Updat
             )
         )
     return comparisons
+
+
+LAG_SLOWDOWNS = (1.0, 2.0, 4.0, 8.0)
+"""The slow-down factors :func:`lag_benchmark` runs by default (1: the trainer unslowed)."""
+
+
+@dataclass(frozen=True)
+class LagRun:
+    """One run of :func:`lag_benchmark`: a case in the parallel runtime, its trainer slowed.
+
+    RMSEs in metres, durations in seconds; medians over the run's successful updates (NaN without
+    any).
+    """
+
+    budget: str  # the name of the budget the run had (a key of lag_benchmark's budgets)
+    slowdown: float  # the trainer's artificial slow-down factor (1: unslowed)
+    seed: int
+    frozen_rmse: float
+    last_train_pass_rmse: float
+    num_models: int  # local models at the end
+    num_updates: int  # successful updates over the run, the final one at close included
+    median_update_seconds: float  # the slow-down included
+    median_update_pairs: float  # pairs learned per update
+    median_iterations: float  # optimiser iterations an update was allowed
+    most_update_pairs: int  # the most pairs an update learned while training ran (the final one aside)
+    final_update_pairs: int  # pairs the final update (when training stops) learned
+    median_checkpoint_seconds: float  # pickling the model after an update, in the trainer process
+    median_checkpoint_bytes: float
+    num_faults: int
+    run_seconds: float  # wall time of the whole run
+
+
+def lag_benchmark(
+    case: TeleopConfig,
+    budgets: Mapping[str, UpdateBudget | None],
+    *,
+    slowdowns: Sequence[float] = LAG_SLOWDOWNS,
+    seeds: Sequence[int] = (0,),
+    progress: Callable[[LagRun], None] | None = None,
+) -> list[LagRun]:
+    """Run ``case`` in the parallel runtime with the trainer slowed by each factor, under each budget.
+
+    The trainer (:class:`~solar_gp.teleop.runtime.Trainer`) learns at least ``case.loop.train_every``
+    pairs an update; after each update it sleeps ``slowdown - 1`` times the update's duration, so that
+    it learns ``slowdown`` times slower than the machine allows. Runs are made budget by budget, then
+    slow-down by slow-down, then seed by seed, one at a time; each is paced in wall-clock time at
+    ``case.loop.rate_hz``, so its figures depend on the machine's load.
+
+    :param case: a case with ``loop.rate_hz`` set (e.g. ``configs/fig5_baxter.yaml``).
+    :param budgets: name -> the update budget of the runs so named (None: no bound).
+    :param slowdowns: factors >= 1.
+    :param seeds: the seeds of each budget and factor (the model's and the loop's).
+    :param progress: called with each run as it ends.
+    """
+    if case.loop.rate_hz is None:
+        raise ValueError(f"case {case.name!r} has no loop.rate_hz: the lag benchmark runs the parallel runtime")
+    if not budgets:
+        raise ValueError("budgets must name at least one budget")
+    runs = []
+    for name, budget in budgets.items():
+        for slowdown in slowdowns:
+            for seed in seeds:
+                runs.append(_lag_run(case, name, budget, float(slowdown), int(seed)))
+                if progress is not None:
+                    progress(runs[-1])
+    return runs
+
+
+def _lag_run(case: TeleopConfig, name: str, budget: UpdateBudget | None, slowdown: float, seed: int) -> LagRun:
+    """One run of :func:`lag_benchmark`."""
+    robot = build_robot(case.robot)
+    waypoints = case_waypoints(case)
+    np.random.seed(seed)
+    model = build_model(case.model, seed)
+    start = time.perf_counter()
+    setup = prepare_run(model, robot, waypoints, **run_options(case, seed))
+    trainer = Trainer(model, min_batch=case.loop.train_every, budget=budget, slowdown=slowdown)
+    result, _ = teleoperate(trainer, setup, period=1.0 / case.loop.rate_hz)
+    seconds = time.perf_counter() - start
+    learned = [report for report in trainer.reports if not report.failed]
+    summary = result.summary()
+
+    def median(values) -> float:
+        values = [value for value in values if value is not None]
+        return float(np.median(values)) if values else math.nan
+
+    return LagRun(
+        budget=name,
+        slowdown=slowdown,
+        seed=seed,
+        frozen_rmse=summary["frozen_rmse"],
+        last_train_pass_rmse=summary["last_train_pass_rmse"],
+        num_models=summary["num_models"],
+        num_updates=len(learned),
+        median_update_seconds=median(report.seconds for report in learned),
+        median_update_pairs=median(report.num_pairs for report in learned),
+        median_iterations=median(report.iterations for report in learned),
+        most_update_pairs=max((report.num_pairs for report in learned[:-1]), default=0),
+        final_update_pairs=learned[-1].num_pairs if learned else 0,
+        median_checkpoint_seconds=median(report.checkpoint_seconds for report in learned),
+        median_checkpoint_bytes=median(report.checkpoint_bytes for report in learned),
+        num_faults=len(result.faults),
+        run_seconds=seconds,
+    )

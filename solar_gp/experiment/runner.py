@@ -41,7 +41,9 @@ __all__ = [
     "build_waypoints",
     "case_waypoints",
     "run_case",
+    "run_options",
     "train_case",
+    "update_budget",
     "shrunk",
 ]
 
@@ -140,7 +142,7 @@ def train_case(
     :param checkpoint: checkpoints to write (the sequential loop only).
     :param resume: ``(state, model)`` of a checkpoint of this case and seed to go on from.
     """
-    robot, q0 = build_robot(config.robot), np.asarray(config.q0, dtype=float)
+    robot = build_robot(config.robot)
     waypoints = case_waypoints(config)
     _warn_out_of_reach(config.name, robot, waypoints)
     np.random.seed(seed)
@@ -149,17 +151,7 @@ def train_case(
         model = resume[1]
     else:
         model = build_model(model or config.model, seed) if regressor is None else regressor
-    options = {
-        "q0": q0,
-        "rng": seed,
-        "num_init": loop.num_init,
-        "init_jitter_degrees": loop.init_jitter_degrees,
-        "num_train_passes": loop.num_train_passes,
-        "frozen_pass": loop.frozen_pass,
-        "lowpass_coefficient": loop.lowpass_coefficient,
-        "position_noise": loop.position_noise,
-        "joint_noise_degrees": loop.joint_noise_degrees,
-    }
+    options = run_options(config, seed)
     if loop.rate_hz is None:
         result = run_teleop(
             model,
@@ -178,17 +170,39 @@ def train_case(
         )
     if not loop.use_snapshot:
         raise ValueError("loop.use_snapshot must be true with loop.rate_hz: the runtime predicts by snapshot")
-    budget = UpdateBudget(max_pairs=loop.max_batch, seconds=loop.update_budget)
     return run_parallel_teleop(
         model,
         robot,
         waypoints,
         rate_hz=loop.rate_hz,
         min_batch=loop.train_every,
-        budget=budget,
+        budget=update_budget(loop),
         max_restarts=loop.max_restarts,
         **options,
     )
+
+
+def run_options(config: TeleopConfig, seed: int) -> dict[str, Any]:
+    """The keyword arguments of :func:`~solar_gp.teleop.loop.prepare_run` (shared by both loops) for
+    one run of ``config`` with ``seed``: the start pose, the seed of the loop's generator, and
+    ``config.loop``'s initial pairs, passes, filter and sensor noise."""
+    loop = config.loop
+    return {
+        "q0": np.asarray(config.q0, dtype=float),
+        "rng": seed,
+        "num_init": loop.num_init,
+        "init_jitter_degrees": loop.init_jitter_degrees,
+        "num_train_passes": loop.num_train_passes,
+        "frozen_pass": loop.frozen_pass,
+        "lowpass_coefficient": loop.lowpass_coefficient,
+        "position_noise": loop.position_noise,
+        "joint_noise_degrees": loop.joint_noise_degrees,
+    }
+
+
+def update_budget(loop: LoopConfig) -> UpdateBudget:
+    """The :class:`~solar_gp.teleop.UpdateBudget` of the parallel runtime that ``loop`` sets."""
+    return UpdateBudget(max_pairs=loop.max_batch, seconds=loop.update_budget)
 
 
 def _warn_out_of_reach(name: str, robot, waypoints: np.ndarray) -> None:

@@ -85,7 +85,7 @@ class Trainer:
         if not model.is_initialized:
             raise ValueError("the model must be initialised before its trainer starts")
         self.min_batch = as_count(min_batch, "min_batch", minimum=1)
-        check_learning_options(model, budget, slowdown)
+        check_learning_options(model, budget, slowdown, min_batch=self.min_batch)
         self.budget, self.slowdown = budget, float(slowdown)
         self._input_dim, self._output_dim = model.input_dim, model.output_dim
         self._context = multiprocessing.get_context(start_method)

@@ -116,14 +116,28 @@ class UpdateBudget:
         return int(np.clip(proposed, self.min_iters, ceiling))
 
 
-def check_learning_options(model, budget: UpdateBudget | None, slowdown: float) -> None:
-    """Raise a ``ValueError`` naming the option unless ``budget`` and ``slowdown`` suit ``model``."""
+def check_learning_options(
+    model, budget: UpdateBudget | None, slowdown: float, *, min_batch: int | None = None
+) -> None:
+    """Raise a ``ValueError`` naming the option unless ``budget`` and ``slowdown`` suit ``model``.
+
+    Logs a warning for a budget whose ``max_pairs`` is below ``min_batch`` (the pairs that start an
+    update): every update would then learn fewer pairs than it waited for, and small updates made
+    from a lagging predictor's experience are what destabilises learning (docs/runtime.md).
+    """
     if not (isinstance(slowdown, (int, float)) and not isinstance(slowdown, bool) and 1 <= slowdown < np.inf):
         raise ValueError(f"slowdown must be a finite number >= 1, got {slowdown!r}")
     if budget is not None and not isinstance(budget, UpdateBudget):
         raise ValueError(f"budget must be an UpdateBudget or None, got {budget!r}")
     if budget is not None and budget.seconds is not None and getattr(model, "max_iters", None) is None:
         raise ValueError(f"a time budget needs a model with max_iters; {type(model).__name__} has none")
+    if budget is not None and None not in (budget.max_pairs, min_batch) and budget.max_pairs < min_batch:
+        logger.warning(
+            "the budget's max_pairs (%d) is below the batch an update waits for (%d): every update "
+            "learns fewer pairs than arrived, the rest pile up",
+            budget.max_pairs,
+            min_batch,
+        )
 
 
 class Learner:
@@ -238,6 +252,7 @@ class InProcessTrainer:
         self, model, *, train_every: int = 10, use_snapshot: bool = True, budget: UpdateBudget | None = None
     ) -> None:
         self.train_every = as_count(train_every, "train_every", minimum=1)
+        check_learning_options(model, budget, 1.0, min_batch=self.train_every)
         self.use_snapshot = use_snapshot
         self.reports: list[UpdateReport] = []
         """Reports of the updates so far, oldest first."""
