@@ -29,9 +29,8 @@ model: {kind: solar, params: {num_inducing: 25, w_gen: 0.975, max_iters: 50}}
 loop:
   num_init: 25
   init_jitter_degrees: 3.0
-  train_every: 50      # the least batch: 1 s of commands; smaller batches diverge under lag
-  max_batch: 100       # the update budget: at most 100 pairs and about 1 s an update
-  update_budget: 1.0   # (docs/runtime.md, "Stability under lag")
+  train_every: 50   # at least 50 pairs (1 s of commands) an update: smaller batches diverge under lag
+                    # (docs/runtime.md, "Stability under lag")
   num_train_passes: 3
   rate_hz: 50.0
 seeds: [0, 1, 2]

@@ -63,7 +63,9 @@ class StaleTrainer:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--config", type=Path, default=ROOT / "configs" / "fig5_baxter.yaml")
     parser.add_argument("--stale", type=int, nargs="+", default=[0, 1, 2], help="updates the predictor lags")
     parser.add_argument("--batches", type=int, nargs="+", default=[10, 50], help="pairs per update")
@@ -77,7 +79,9 @@ def main():
                 run = replace(case, loop=replace(case.loop, rate_hz=None, train_every=batch))
                 np.random.seed(seed)
                 model = build_model(run.model, seed)
-                setup = prepare_run(model, build_robot(run.robot), case_waypoints(run), **run_options(run, seed))
+                setup = prepare_run(
+                    model, build_robot(run.robot), case_waypoints(run), **run_options(run, seed)
+                )
                 trainer = StaleTrainer(InProcessTrainer(model, train_every=batch), stale=stale)
                 result, trained = teleoperate(trainer, setup)
                 passes = " ".join(f"{rmse * 1e3:7.2f}" for rmse in result.pass_rmse)

@@ -11,8 +11,8 @@ import csv
 import dataclasses
 import inspect
 import json
-import math
 import logging
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -645,8 +645,8 @@ def _bench_lag(args: argparse.Namespace) -> int:
     )
     print(
         f"{'budget':>6s} {'slowdown':>8s} {'seed':>4s} {'frozen [mm]':>11s} {'last train [mm]':>15s} "
-        f"{'models':>6s} {'updates':>7s} {'update [s]':>10s} {'pairs':>5s} {'most':>5s} {'iters':>5s} {'final':>5s} "
-        f"{'ckpt [ms]':>9s} {'ckpt [kB]':>9s} {'faults':>6s} {'run [s]':>7s}"
+        f"{'models':>6s} {'updates':>7s} {'update [s]':>10s} {'pairs':>5s} {'most':>5s} {'iters':>5s} "
+        f"{'final':>5s} {'ckpt [ms]':>9s} {'ckpt [kB]':>9s} {'faults':>6s} {'run [s]':>7s}"
     )
 
     def line(run: benchmarks.LagRun) -> None:
@@ -712,14 +712,18 @@ def _add_lag_parser(benches) -> None:
         help="with the update budget, without one, or both",
     )
     lag.add_argument(
-        "--max-pairs", type=int, help="the budget's most pairs per update, 0 for no cap (default: loop.max_batch)"
+        "--max-pairs",
+        type=int,
+        help="the budget's most pairs per update, 0 for no cap (default: loop.max_batch)",
     )
     lag.add_argument(
         "--budget-seconds",
         type=float,
         help="the budget's target update duration [s], 0 for none (default: loop.update_budget)",
     )
-    lag.add_argument("--min-iters", type=int, default=1, help="the fewest iterations the budget allows an update")
+    lag.add_argument(
+        "--min-iters", type=int, default=1, help="the fewest iterations the budget allows an update"
+    )
     lag.add_argument("--num-points", type=int, help="waypoints per pass (default: the config's)")
     lag.add_argument("--passes", type=int, help="training passes (default: the config's)")
     lag.add_argument("--out", type=Path, help="also write every run's figures to this .json or .csv file")

@@ -17,7 +17,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def tiny_fig5() -> TeleopConfig:
     """Fig. 5's case at tiny size: 20 waypoints, one training pass at 100 Hz, 5 iterations."""
-    case = shrunk(load_config(TeleopConfig, ROOT / "configs" / "fig5_baxter.yaml"), num_points=20, max_iters=5)
+    case = shrunk(
+        load_config(TeleopConfig, ROOT / "configs" / "fig5_baxter.yaml"), num_points=20, max_iters=5
+    )
     return replace(case, loop=replace(case.loop, num_train_passes=1, rate_hz=100.0))
 
 

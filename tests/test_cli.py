@@ -310,7 +310,15 @@ def test_bench_lag_runs_every_factor_and_budget_and_writes_the_figures(tmp_path,
     import json
 
     out = tmp_path / f"lag{suffix}"
-    argv = ["bench", "lag", "--config", str(small_parallel_case(tmp_path, max_batch=4)), "--factors", "1", "2"]
+    argv = [
+        "bench",
+        "lag",
+        "--config",
+        str(small_parallel_case(tmp_path, max_batch=4)),
+        "--factors",
+        "1",
+        "2",
+    ]
     assert cli.main([*argv, "--seeds", "0", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "budget: 4 pairs, no time target per update" in printed and f"wrote {out}" in printed

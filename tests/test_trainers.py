@@ -126,10 +126,16 @@ def test_in_process_trainer_updates_every_train_every_pairs_and_closes_with_the_
 
 def test_a_cap_below_the_batch_an_update_waits_for_is_warned_of(caplog):
     with caplog.at_level("WARNING", logger="solar_gp.teleop.trainers"):
-        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=9))
+        InProcessTrainer(
+            RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=9)
+        )
     assert "max_pairs (9) is below the batch an update waits for (10)" in caplog.text
     caplog.clear()
     with caplog.at_level("WARNING", logger="solar_gp.teleop.trainers"):
-        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=10))
-        InProcessTrainer(RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(seconds=1.0))
+        InProcessTrainer(
+            RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(max_pairs=10)
+        )
+        InProcessTrainer(
+            RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(seconds=1.0)
+        )
     assert caplog.text == ""

@@ -354,7 +354,9 @@ def lag_benchmark(
     :param progress: called with each run as it ends.
     """
     if case.loop.rate_hz is None:
-        raise ValueError(f"case {case.name!r} has no loop.rate_hz: the lag benchmark runs the parallel runtime")
+        raise ValueError(
+            f"case {case.name!r} has no loop.rate_hz: the lag benchmark runs the parallel runtime"
+        )
     if not budgets:
         raise ValueError("budgets must name at least one budget")
     runs = []
@@ -367,7 +369,9 @@ def lag_benchmark(
     return runs
 
 
-def _lag_run(case: TeleopConfig, name: str, budget: UpdateBudget | None, slowdown: float, seed: int) -> LagRun:
+def _lag_run(
+    case: TeleopConfig, name: str, budget: UpdateBudget | None, slowdown: float, seed: int
+) -> LagRun:
     """One run of :func:`lag_benchmark`."""
     robot = build_robot(case.robot)
     waypoints = case_waypoints(case)
