@@ -614,7 +614,9 @@ def _bench_lag(args: argparse.Namespace) -> int:
     The trainer learns --factors times slower than the machine allows (after each update it sleeps
     factor - 1 times the update's duration). Under "budget" each update learns at most --max-pairs
     pairs (an even sub-sample of those pending, the rest later) and its optimiser iterations are cut
-    to keep it near --budget-seconds; under "none" nothing bounds it. One line per run: the frozen
+    to keep it near --budget-seconds; under "none" nothing bounds it. The budget is the config's
+    (loop.max_batch, loop.update_budget), or where it sets none the rule docs/runtime.md gives: twice
+    the least batch (loop.train_every) and the time a batch takes to arrive. One line per run: the frozen
     and last training pass RMSE, the local models at the end, the updates and their median duration,
     pairs and iterations, the most pairs an update learned while training ran, the pairs of the final
     update (when training stops), and the median cost of the model checkpoint sent with each snapshot.
@@ -627,13 +629,19 @@ def _bench_lag(args: argparse.Namespace) -> int:
         case = replace(case, trajectory=replace(case.trajectory, num_points=args.num_points))
     if args.passes is not None:
         case = replace(case, loop=replace(case.loop, num_train_passes=args.passes))
-    max_pairs = case.loop.max_batch if args.max_pairs is None else args.max_pairs or None
-    seconds = case.loop.update_budget if args.budget_seconds is None else args.budget_seconds or None
+    loop = case.loop
+    if args.max_pairs is None:
+        max_pairs = loop.max_batch or 2 * loop.train_every
+    else:
+        max_pairs = args.max_pairs or None
+    if args.budget_seconds is not None:
+        seconds = args.budget_seconds or None
+    elif loop.update_budget is not None or loop.rate_hz is None:  # (no rate: refused below)
+        seconds = loop.update_budget
+    else:
+        seconds = loop.train_every / loop.rate_hz
     if "budget" in args.mode and max_pairs is None and seconds is None:
-        raise ValueError(
-            f"--mode budget needs a budget: {args.config} sets neither loop.max_batch nor "
-            "loop.update_budget; give --max-pairs or --budget-seconds"
-        )
+        raise ValueError("--mode budget with --max-pairs 0 and --budget-seconds 0 would bound nothing")
     budget = UpdateBudget(max_pairs=max_pairs, seconds=seconds, min_iters=args.min_iters)
     budgets = {mode: budget if mode == "budget" else None for mode in dict.fromkeys(args.mode)}
     pairs = "no cap" if max_pairs is None else f"{max_pairs} pairs"
@@ -714,12 +722,14 @@ def _add_lag_parser(benches) -> None:
     lag.add_argument(
         "--max-pairs",
         type=int,
-        help="the budget's most pairs per update, 0 for no cap (default: loop.max_batch)",
+        help="the budget's most pairs per update, 0 for no cap (default: loop.max_batch, else twice "
+        "loop.train_every)",
     )
     lag.add_argument(
         "--budget-seconds",
         type=float,
-        help="the budget's target update duration [s], 0 for none (default: loop.update_budget)",
+        help="the budget's target update duration [s], 0 for none (default: loop.update_budget, else "
+        "loop.train_every / loop.rate_hz)",
     )
     lag.add_argument(
         "--min-iters", type=int, default=1, help="the fewest iterations the budget allows an update"

@@ -310,16 +310,21 @@ def test_bench_lag_runs_every_factor_and_budget_and_writes_the_figures(tmp_path,
     import json
 
     out = tmp_path / f"lag{suffix}"
+    path = small_parallel_case(tmp_path, max_batch=4)
     argv = [
         "bench",
         "lag",
         "--config",
-        str(small_parallel_case(tmp_path, max_batch=4)),
+        str(path),
         "--factors",
         "1",
         "2",
+        "--seeds",
+        "0",
+        "--budget-seconds",
+        "0",
     ]
-    assert cli.main([*argv, "--seeds", "0", "--out", str(out)]) == 0
+    assert cli.main([*argv, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "budget: 4 pairs, no time target per update" in printed and f"wrote {out}" in printed
     if suffix == ".json":
@@ -337,11 +342,20 @@ def test_bench_lag_runs_every_factor_and_budget_and_writes_the_figures(tmp_path,
     assert all(float(row["frozen_rmse"]) >= 0 and int(row["num_faults"]) == 0 for row in rows)
 
 
-def test_bench_lag_needs_a_budget_and_a_known_file_type(tmp_path, capsys):
+def test_bench_lag_budget_defaults_to_the_rule_and_must_bound_something(tmp_path, capsys, monkeypatch):
     path = small_parallel_case(tmp_path)
+    seen = []
+    monkeypatch.setattr(
+        cli.benchmarks, "lag_benchmark", lambda case, budgets, **options: seen.append(budgets)
+    )
+    assert cli.main(["bench", "lag", "--config", str(path), "--mode", "budget"]) == 0
+    assert seen == [{"budget": cli.UpdateBudget(max_pairs=6, seconds=3 / 200.0)}], (
+        "twice train_every; 3 at 200 Hz"
+    )
+    assert "budget: 6 pairs, 0.015 s per update" in capsys.readouterr().out
     with pytest.raises(SystemExit):
-        cli.main(["bench", "lag", "--config", str(path), "--mode", "budget"])
-    assert "--mode budget needs a budget" in capsys.readouterr().err
+        cli.main(["bench", "lag", "--config", str(path), "--max-pairs", "0", "--budget-seconds", "0"])
+    assert "would bound nothing" in capsys.readouterr().err
     argv = ["bench", "lag", "--config", str(path), "--factors", "1", "--mode", "none", "--out", "lag.txt"]
     with pytest.raises(SystemExit):
         cli.main(argv)
