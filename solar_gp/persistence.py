@@ -32,6 +32,7 @@ import numpy as np
 import paramz
 
 from .gp import OSGPR, StreamingPrior, linalg
+from .gp.lazy import LazyOSGPR
 from .local.partition import Partition
 from .local.snapshot import _STATE as SNAPSHOT_STATE
 from .local.snapshot import PredictorSnapshot
@@ -432,7 +433,7 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
     state = None
     if model._state is not None:
         state = {
-            field.name: _encode_value(getattr(model._state, field.name), writer, f"state.{field.name}")
+            field.name: _encode_value(_built(getattr(model._state, field.name)), writer, f"state.{field.name}")
             for field in dataclasses.fields(_State)
         }
     return {"settings": settings, "state": state}
@@ -453,8 +454,27 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
         raise ValueError(f"the state must hold exactly the fields {names}")
     fields = {name: _decode_value(state[name], reader) for name in names}
     _check_solar_state(fields)
+    fields["base"], fields["local"] = _lazy(fields["base"]), _lazy(fields["local"])
     model._state = _State(**fields)
     return model
+
+
+def _lazy(value):
+    """A loaded state field as SolarGP holds it: its GPy models (already built) as LazyOSGPR."""
+    if isinstance(value, OSGPR):
+        return LazyOSGPR.from_model(value)
+    if isinstance(value, tuple) and all(isinstance(item, OSGPR) for item in value):
+        return tuple(LazyOSGPR.from_model(item) for item in value)
+    return value
+
+
+def _built(value):
+    """A state field as it is saved: SolarGP's models as their GPy models (built if they were not yet)."""
+    if isinstance(value, LazyOSGPR):
+        return value.model
+    if isinstance(value, tuple) and value and all(isinstance(item, LazyOSGPR) for item in value):
+        return tuple(item.model for item in value)
+    return value
 
 
 def _settings_of(cls: type) -> list[str]:

@@ -48,7 +48,7 @@ def gpy_objective(model, x):
 @pytest.mark.parametrize("N", [5, 40])  # a batch stacked into GPy's one kernel call, or not
 def test_bound_and_gradient_equal_gpy_path(kernel, R, streaming, N):
     model = model_pair(RBF_KERNELS[kernel], R, N, streaming)
-    objective = LeanObjective(model)
+    objective = LeanObjective.of_model(model)
     x0 = model.optimizer_array.copy()
     for x in (x0, x0 + np.random.default_rng(1).normal(scale=0.1, size=x0.size)):
         value, gradient = objective(x)
@@ -64,7 +64,7 @@ def test_fixed_parameters_and_the_noise_floor_are_respected():
     model = model_pair(RBF_KERNELS["ard"], 2, 10, streaming=True)
     model.kern.variance.fix()
     model.likelihood.variance = 2e-8  # near the floor, where the Logistic transform bends
-    objective = LeanObjective(model)
+    objective = LeanObjective.of_model(model)
     x = model.optimizer_array.copy()
     assert x.size == model.size - 1
     np.testing.assert_array_equal(objective.parameters(x), model.param_array)
@@ -146,7 +146,7 @@ def test_other_kernels_fall_back_to_gpy_path(make_kernel):
     models = [OSGPR(X, Y, make_kernel(2), X[:6].copy()) for _ in range(2)]
     assert "not a plain GPy.kern.RBF" in lean_path_unsupported(models[0])
     with pytest.raises(ValueError, match="lean path cannot optimise"):
-        LeanObjective(models[0])
+        LeanObjective.of_model(models[0])
     train(models[0], 20)
     floor_noise(models[1].likelihood)
     models[1].optimize(optimizer="lbfgsb", max_iters=20)
@@ -173,7 +173,7 @@ def test_failed_evaluations_are_infinite_then_raise_as_in_gpy():
     X, Y = sine_data(20, d=1, seed=7)
     with linalg.jitter(0.0):
         model = OSGPR(X, Y, GPy.kern.RBF(1), X[:4].copy())
-        objective = LeanObjective(model)
+        objective = LeanObjective.of_model(model)
         x = model.optimizer_array.copy()
         good_value, good_gradient = objective(x)
         assert np.isfinite(good_value)

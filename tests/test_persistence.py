@@ -17,6 +17,7 @@ import paramz
 import pytest
 
 from solar_gp import OSGPR, PredictorSnapshot, SolarGP, StreamingPrior, baselines, persistence
+from solar_gp.gp.lazy import LazyOSGPR
 from solar_gp.local.snapshot import _STATE as SNAPSHOT_STATE
 from solar_gp.local.solar import _State
 
@@ -57,6 +58,8 @@ def assert_same_prediction(a, b, X):
 
 def same(a, b) -> bool:
     """Whether two settings or state fields hold the same thing (models: same data, parameters, prior)."""
+    if isinstance(a, LazyOSGPR):  # SolarGP's models: compared as the GPy models they are
+        return isinstance(b, LazyOSGPR) and same(a.model, b.model)
     if isinstance(a, OSGPR):
         return (
             isinstance(b, OSGPR)

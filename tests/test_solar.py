@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from solar_gp import OSGPR, SolarGP
+from solar_gp.gp.lazy import LazyOSGPR
 from solar_gp.gp.training import train
 from solar_gp.local import solar as solar_module
 from solar_gp.local.inducing import generation_radius, within_generation_distance
@@ -417,15 +418,15 @@ def test_failure_during_training_leaves_the_model_as_it_was(monkeypatch):
     solar = grown(SolarGP(num_inducing=6, w_gen=0.6, max_iters=MAX_ITERS, seed=0), 2)
     before = state_of(solar)
     calls = []
-    original_optimize = OSGPR.optimize
+    original_train = LazyOSGPR.train
 
-    def failing_optimize(self, *args, **kwargs):
+    def failing_train(self, *args, **kwargs):
         calls.append(self.name)
         if len(calls) == 2:
             raise np.linalg.LinAlgError("injected failure in the second model trained")
-        return original_optimize(self, *args, **kwargs)
+        return original_train(self, *args, **kwargs)
 
-    monkeypatch.setattr(solar_module.OSGPR, "optimize", failing_optimize)
+    monkeypatch.setattr(solar_module.LazyOSGPR, "train", failing_train)
     with pytest.raises(np.linalg.LinAlgError, match="injected"):
         solar.update(*sine_batch(1.0, 5.0, n=20, seed=7))
     assert calls[0] == "base"

@@ -78,8 +78,9 @@ def lean_path_unsupported(model) -> str | None:
         return f"the kernel {model.kern.name!r} is not a plain GPy.kern.RBF"
     if model.priors.size:
         return "parameters carry priors"
-    if model.Z.size + model.kern.size + model.likelihood.size != model.size:
-        return "the model has parameters besides Z, the kernel's and the noise variance"
+    expected = (model.Z, model.kern.variance, model.kern.lengthscale, model.likelihood.variance)
+    if [id(p) for p in model.flattened_parameters] != [id(p) for p in expected]:
+        return "the model's parameters are not exactly Z, the kernel's and the noise variance, in this order"
     return None
 
 
@@ -131,86 +132,148 @@ def evaluate_rbf_bound(
     return bound, dvariance, dlengthscale, dZ
 
 
-def _indices(model, parameters) -> list[np.ndarray]:
-    """The positions in ``model.param_array`` of each of ``parameters`` (leaves of the model)."""
-    offsets, offset = {}, 0
-    for leaf in model.flattened_parameters:
-        offsets[id(leaf)] = offset
-        offset += leaf.size
-    return [np.arange(offsets[id(p)], offsets[id(p)] + p.size) for p in parameters]
+class ParameterLayout(NamedTuple):
+    """Where Z, the RBF variance, its lengthscales and the noise variance sit in an OSGPR's ``param_array``.
+
+    GPy's order for a sparse GP with an RBF kernel and a Gaussian likelihood: ``[Z (row by row),
+    variance, lengthscale, noise variance]``, ``P = M d + 1 + L + 1`` entries.
+    """
+
+    Z_shape: tuple[int, int]  # (M, d)
+    num_lengthscales: int  # L: d (ARD) or 1
+
+    @property
+    def size(self) -> int:
+        """P, the number of parameters."""
+        return self.Z_shape[0] * self.Z_shape[1] + self.num_lengthscales + 2
+
+    @property
+    def Z(self) -> slice:
+        return slice(0, self.Z_shape[0] * self.Z_shape[1])
+
+    @property
+    def variance(self) -> int:
+        return self.Z.stop
+
+    @property
+    def lengthscale(self) -> slice:
+        return slice(self.variance + 1, self.variance + 1 + self.num_lengthscales)
+
+    @property
+    def noise(self) -> int:
+        return self.lengthscale.stop
+
+
+Constraints = tuple[tuple[object, np.ndarray], ...]
+"""paramz's constraints of a parameter vector: ``(transform, indices [P_t])`` pairs, ``__fixed__`` included."""
 
 
 class LeanObjective:
-    """``x -> (-bound, -d bound / dx)`` for an :class:`~solar_gp.OSGPR` with a plain RBF kernel.
+    """``x -> (-bound, -d bound / dx)`` for an OSGPR with a plain RBF kernel, as plain arrays.
 
     The same values as GPy's objective and its gradient (``model._objective_grads(x)``) at every x.
+    ``x`` [P_free] is in the space of the model's ``optimizer_array``: the free parameters mapped
+    through the constraints' inverse transforms, exactly as GPy's optimiser sees them.
 
-    ``x`` is in the space of the model's ``optimizer_array`` ([P_free]); the function reads the model
-    once, at construction, and never writes to it.
-
-    :param model: an OSGPR for which :func:`lean_path_unsupported` is None.
+    :param X: [N, d] inputs; ``Y`` [N, R] outputs.
+    :param prior: the old posterior, or None for a first batch.
+    :param parameters: [P] the parameters (``param_array``) to start from; fixed ones keep these values.
+    :param layout: where each parameter sits in ``parameters``.
+    :param constraints: the transforms of the parameters (paramz's, ``__fixed__`` included).
+    :param allowed_failures: failed evaluations in a row tolerated, as paramz's ``_allowed_failures``.
+    :param last_gradient: [P] d(bound)/d(parameters) at ``parameters``, reported (clipped) with a
+        failed evaluation as GPy does; evaluated at ``parameters`` when first needed if None.
     """
 
-    def __init__(self, model):
-        reason = lean_path_unsupported(model)
-        if reason is not None:
-            raise ValueError(f"the lean path cannot optimise this model: {reason}")
-        self._X, self._Y, self._prior = np.asarray(model.X), np.asarray(model.Y), model.prior
-        self._Z_shape = model.Z.shape
-        self._Z_index, self._variance_index, self._lengthscale_index, self._noise_index = _indices(
-            model, (model.Z, model.kern.variance, model.kern.lengthscale, model.likelihood.variance)
-        )
-        self._start = model.param_array.copy()  # [P] the fixed parameters keep these values
-        self._free = np.ones(model.size, dtype=bool)
-        self._free[model.constraints[FIXED]] = False
-        self._transforms = [
-            (transform, indices[self._free[indices]])
-            for transform, indices in model.constraints.items()
-            if transform is not FIXED
-        ]
-        self._last_gradient = np.array(model.gradient)  # what a failed evaluation reports, as in GPy
-        self._allowed_failures = model._allowed_failures
+    def __init__(
+        self,
+        X: np.ndarray,
+        Y: np.ndarray,
+        prior: StreamingPrior | None,
+        parameters: np.ndarray,
+        layout: ParameterLayout,
+        constraints: Constraints,
+        *,
+        allowed_failures: int = 10,
+        last_gradient: np.ndarray | None = None,
+    ):
+        self._X, self._Y, self._prior = X, Y, prior
+        self._layout = layout
+        self._start = np.array(parameters, dtype=float)  # [P]
+        self._free = np.ones(layout.size, dtype=bool)
+        self._transforms = []
+        for transform, indices in constraints:
+            if transform is FIXED:
+                self._free[indices] = False
+        for transform, indices in constraints:
+            if transform is not FIXED:
+                self._transforms.append((transform, indices[self._free[indices]]))
+        self._last_gradient = last_gradient
+        self._allowed_failures = allowed_failures
         self._failures = 0
         self.num_evaluations = 0
         self._recent: list[tuple[np.ndarray, Evaluation]] = []
 
+    @classmethod
+    def of_model(cls, model) -> LeanObjective:
+        """The objective of an OSGPR for which :func:`lean_path_unsupported` is None (read once, never written)."""
+        reason = lean_path_unsupported(model)
+        if reason is not None:
+            raise ValueError(f"the lean path cannot optimise this model: {reason}")
+        return cls(
+            np.asarray(model.X),
+            np.asarray(model.Y),
+            model.prior,
+            model.param_array,
+            ParameterLayout(model.Z.shape, model.kern.lengthscale.size),
+            tuple(model.constraints.items()),
+            allowed_failures=model._allowed_failures,
+            last_gradient=np.array(model.gradient),
+        )
+
     @property
     def start(self) -> np.ndarray:
-        """[P_free] the model's ``optimizer_array`` when the objective was built."""
-        return self._to_optimizer(self._start)
-
-    def _to_optimizer(self, parameters: np.ndarray) -> np.ndarray:
-        x = parameters.copy()
+        """[P_free] the optimiser's point of the starting parameters (the model's ``optimizer_array``)."""
+        x = self._start.copy()
         for transform, indices in self._transforms:
-            x[indices] = transform.finv(parameters[indices])
+            x[indices] = transform.finv(self._start[indices])
         return x[self._free]
 
+    @property
+    def num_free(self) -> int:
+        """P_free, the size of x."""
+        return int(self._free.sum())
+
     def parameters(self, x: np.ndarray) -> np.ndarray:
-        """[P] the model's ``param_array`` for the optimiser's point x [P_free] (the transforms' ``f``)."""
+        """[P] the ``param_array`` for the optimiser's point x [P_free] (the transforms' ``f``)."""
         parameters = self._start.copy()
         parameters[self._free] = x
         for transform, indices in self._transforms:
             parameters[indices] = transform.f(parameters[indices])
         return parameters
 
-    def evaluate(self, x: np.ndarray) -> Evaluation:
-        """The bound, the posterior and d(bound)/d(param_array) at the optimiser's point x [P_free]."""
-        parameters = self.parameters(x)
+    def evaluate_parameters(self, parameters: np.ndarray) -> Evaluation:
+        """The bound, the posterior and d(bound)/d(param_array) at ``parameters`` [P]."""
+        layout = self._layout
         bound, dvariance, dlengthscale, dZ = evaluate_rbf_bound(
             self._X,
             self._Y,
-            parameters[self._Z_index].reshape(self._Z_shape),
-            parameters[self._variance_index][0],
-            parameters[self._lengthscale_index],
-            parameters[self._noise_index][0],
+            parameters[layout.Z].reshape(layout.Z_shape),
+            parameters[layout.variance],
+            parameters[layout.lengthscale],
+            parameters[layout.noise],
             self._prior,
         )
         gradient = np.empty_like(parameters)
-        gradient[self._Z_index] = dZ.ravel()
-        gradient[self._variance_index] = dvariance
-        gradient[self._lengthscale_index] = dlengthscale
-        gradient[self._noise_index] = bound.dL_ds2
+        gradient[layout.Z] = dZ.ravel()
+        gradient[layout.variance] = dvariance
+        gradient[layout.lengthscale] = dlengthscale
+        gradient[layout.noise] = bound.dL_ds2
         return Evaluation(parameters, (bound.posterior, bound.log_marginal, gradient_dict(bound)), gradient)
+
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        """The bound, the posterior and d(bound)/d(param_array) at the optimiser's point x [P_free]."""
+        return self.evaluate_parameters(self.parameters(x))
 
     def _to_optimizer_gradient(self, parameters: np.ndarray, gradient: np.ndarray) -> np.ndarray:
         """d/dx of a [P] gradient with respect to the parameters, through the transforms (``gradfactor``)."""
@@ -223,7 +286,7 @@ class LeanObjective:
         """``(-bound, -d bound / dx)`` at x [P_free], as GPy's ``_objective_grads`` returns them.
 
         A failed evaluation (a matrix not positive definite, ...) returns an infinite objective and the
-        last good gradient, clipped, up to the model's allowed number of failures in a row, as GPy does.
+        last good gradient, clipped, up to the allowed number of failures in a row, as GPy does.
         """
         self.num_evaluations += 1
         try:
@@ -232,6 +295,8 @@ class LeanObjective:
             if self._failures >= self._allowed_failures:
                 raise
             self._failures += 1
+            if self._last_gradient is None:  # a GPy model evaluated its start when it was built
+                self._last_gradient = self.evaluate_parameters(self._start).gradient
             gradient = self._to_optimizer_gradient(self.parameters(x), -self._last_gradient)
             return np.inf, np.clip(gradient, -_GRADIENT_CLIP, _GRADIENT_CLIP)
         self._failures = 0
@@ -245,6 +310,41 @@ class LeanObjective:
             if np.array_equal(point, x):
                 return evaluation
         return None
+
+
+class Optimum(NamedTuple):
+    """What :func:`minimize` found: the optimiser's point, the evaluation there and scipy's report."""
+
+    x: np.ndarray  # [P_free]
+    evaluation: Evaluation
+    info: dict  # fmin_l_bfgs_b's third return value
+
+
+def minimize(
+    objective: LeanObjective,
+    x_init: np.ndarray,
+    max_iters: int,
+    *,
+    gtol: float | None = None,
+    bfgs_factor: float | None = None,
+) -> Optimum:
+    """L-BFGS-B on ``objective`` from ``x_init`` [P_free], as GPy's ``lbfgsb`` optimiser calls scipy.
+
+    :param max_iters: the cap on both iterations and evaluations (GPy's ``max_iters``).
+    :param gtol: scipy's ``pgtol``; ``bfgs_factor`` its ``factr`` (scipy's defaults when None, as GPy).
+    """
+    options = {}
+    if gtol is not None:
+        options["pgtol"] = gtol
+    if bfgs_factor is not None:
+        options["factr"] = bfgs_factor
+    x_opt, _, info = scipy.optimize.fmin_l_bfgs_b(
+        objective, x_init, maxfun=max_iters, maxiter=max_iters, **options
+    )
+    evaluation = objective.evaluated_at(x_opt)
+    if evaluation is None:
+        evaluation = objective.evaluate(x_opt)
+    return Optimum(x_opt, evaluation, info)
 
 
 class LeanLBFGSB(Optimizer):
@@ -263,22 +363,18 @@ class LeanLBFGSB(Optimizer):
 
     def opt(self, x_init, f_fp=None, f=None, fp=None):
         """Run L-BFGS-B from ``x_init`` [P_free] (the model's ``optimizer_array``); f_fp, f, fp unused."""
-        objective = LeanObjective(self.model)
-        options = {}
-        if self.gtol is not None:
-            options["pgtol"] = self.gtol
-        if self.bfgs_factor is not None:
-            options["factr"] = self.bfgs_factor
-        x_opt, _, info = scipy.optimize.fmin_l_bfgs_b(
-            objective, x_init, maxfun=self.max_iters, maxiter=self.max_iters, **options
+        optimum = minimize(
+            LeanObjective.of_model(self.model),
+            x_init,
+            self.max_iters,
+            gtol=self.gtol,
+            bfgs_factor=self.bfgs_factor,
         )
-        evaluation = objective.evaluated_at(x_opt)
-        if evaluation is None:
-            evaluation = objective.evaluate(x_opt)
-        self.x_opt = x_opt
-        self.f_opt = -evaluation.result[1]
+        info = optimum.info
+        self.x_opt = optimum.x
+        self.f_opt = -optimum.evaluation.result[1]
         self.funct_eval = info["funcalls"]
         self.status = ("Converged", "Maximum number of f evaluations reached", "Error")[info["warnflag"]]
         if info["warnflag"] == 2:
             self.status = f"Error{info['task']}"
-        self.model.expect_evaluation(evaluation)
+        self.model.expect_evaluation(optimum.evaluation)

@@ -33,22 +33,7 @@ class OSGPR(SparseGP):
     def __init__(
         self, X, Y, kernel, Z, prior: StreamingPrior | None = None, likelihood=None, name: str = "osgpr"
     ):
-        streaming = prior is not None
-        X = as_matrix(X, "X", allow_empty=streaming).copy()  # GPy keeps a view: the caller may reuse X
-        Y = as_matrix(Y, "Y", allow_empty=streaming).copy()
-        matching_rows(X, Y)
-        Z = as_matrix(Z, "Z", columns=X.shape[1]).copy()
-        if kernel.input_dim != X.shape[1]:
-            raise ValueError(f"kernel has input_dim {kernel.input_dim} but X has {X.shape[1]} columns")
-        if streaming:
-            if not isinstance(prior, StreamingPrior):
-                raise ValueError(f"prior must be a StreamingPrior or None, got {type(prior).__name__}")
-            if prior.input_dim != X.shape[1]:
-                raise ValueError(
-                    f"prior has input dimension {prior.input_dim} but X has {X.shape[1]} columns"
-                )
-            if prior.output_dim != Y.shape[1]:
-                raise ValueError(f"prior has {prior.output_dim} output column(s) but Y has {Y.shape[1]}")
+        X, Y, Z = checked_batch(X, Y, kernel.input_dim, Z, prior)
         if likelihood is None:
             likelihood = Gaussian()
         elif not isinstance(likelihood, Gaussian):
@@ -193,3 +178,29 @@ class OSGPR(SparseGP):
     def inducing_posterior(self) -> tuple[np.ndarray, np.ndarray]:
         """``(m_b [M, R], S_b [M, M])``: q(f(Z)) of this model; for inspection and tests."""
         return self.streaming_prior().mean_and_covariance()
+
+
+def checked_batch(
+    X, Y, input_dim: int, Z, prior: StreamingPrior | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of a streaming model's batch (X [N, d], Y [N, R]) and inducing inputs Z [M, d], checked.
+
+    :param input_dim: d, the kernel's input dimension.
+    :param prior: the old posterior (then the batch may be empty), or None.
+    :raises ValueError: naming the argument, for bad shapes, values or a prior that does not match.
+    """
+    streaming = prior is not None
+    X = as_matrix(X, "X", allow_empty=streaming).copy()  # GPy keeps a view: the caller may reuse X
+    Y = as_matrix(Y, "Y", allow_empty=streaming).copy()
+    matching_rows(X, Y)
+    Z = as_matrix(Z, "Z", columns=X.shape[1]).copy()
+    if input_dim != X.shape[1]:
+        raise ValueError(f"kernel has input_dim {input_dim} but X has {X.shape[1]} columns")
+    if streaming:
+        if not isinstance(prior, StreamingPrior):
+            raise ValueError(f"prior must be a StreamingPrior or None, got {type(prior).__name__}")
+        if prior.input_dim != X.shape[1]:
+            raise ValueError(f"prior has input dimension {prior.input_dim} but X has {X.shape[1]} columns")
+        if prior.output_dim != Y.shape[1]:
+            raise ValueError(f"prior has {prior.output_dim} output column(s) but Y has {Y.shape[1]}")
+    return X, Y, Z

@@ -8,6 +8,8 @@ these functions instead (see docs/training.md).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import GPy
 import numpy as np
 
@@ -58,3 +60,22 @@ def rbf_gradients(
         dL_dlengthscale = squared_differences / lengthscale**3
     dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
     return float(G.sum()) / variance, dL_dlengthscale, dL_dX1
+
+
+class RBFParameters(NamedTuple):
+    """An RBF kernel as its values: what a GPy kernel call gives, without the GPy kernel.
+
+    ``K`` and ``Kdiag`` have the signatures of a GPy kernel's, so GPy's ``Posterior._raw_predict``
+    can predict with it.
+    """
+
+    variance: float
+    lengthscale: np.ndarray  # [d] (ARD) or [1]
+
+    def K(self, X1: np.ndarray, X2: np.ndarray | None = None) -> np.ndarray:
+        """[N1, N2] ``K(X1, X2)`` (``K(X1, X1)`` when X2 is None)."""
+        return rbf(X1, X2, self.variance, self.lengthscale)
+
+    def Kdiag(self, X: np.ndarray) -> np.ndarray:
+        """[N] the diagonal of ``K(X, X)``: the variance."""
+        return np.full(X.shape[0], self.variance)

@@ -1,4 +1,5 @@
-"""How the package trains a GPy model: one BLAS thread, a floor under the noise variance, L-BFGS-B.
+"""How the package trains a GPy model: one BLAS thread, a floor under the noise variance, bounded
+inducing inputs, L-BFGS-B.
 
 Simulated robot data are exact (a pair is FK(q) and q), so the optimiser drives the Gaussian noise
 variance towards zero; below about 1e-150 its square underflows and the bound divides by zero (seen on
@@ -10,6 +11,7 @@ sin/cos-encoded joint angles).
 from __future__ import annotations
 
 import GPy
+import numpy as np
 import paramz
 
 from .linalg import single_threaded_blas
@@ -26,19 +28,43 @@ def floor_noise(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR
     """
     variance = likelihood.variance
     if variance.item() < floor:
-        likelihood.variance = 2.0 * floor
-    if not _is_bounded(variance, floor, NOISE_CEILING):
+        likelihood.variance = floored_noise_variance(variance.item(), floor)
+    if not is_noise_floored(likelihood, floor):
         variance.constrain_bounded(floor, NOISE_CEILING, warning=False)
 
 
-def _is_bounded(parameter, lower: float, upper: float) -> bool:
-    """Whether the (scalar) parameter's only constraint is the logistic transform onto [lower, upper]."""
-    transforms = list(parameter.constraints.properties())
+def floored_noise_variance(value: float, floor: float = NOISE_FLOOR) -> float:
+    """The noise variance :func:`floor_noise` sets: ``value``, or twice the floor when it is below it."""
+    return 2.0 * floor if value < floor else value
+
+
+def is_noise_floored(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR) -> bool:
+    """Whether the likelihood's variance is constrained (only) to [floor, NOISE_CEILING], logistically."""
+    transforms = list(likelihood.variance.constraints.properties())
     return (
         len(transforms) == 1
         and isinstance(transforms[0], paramz.transformations.Logistic)
-        and (transforms[0].lower, transforms[0].upper) == (lower, upper)
+        and (transforms[0].lower, transforms[0].upper) == (floor, NOISE_CEILING)
     )
+
+
+def bound_inducing_inputs(model: GPy.core.SparseGP, low: np.ndarray, high: np.ndarray) -> None:
+    """Clip the model's inducing inputs into the box [low, high] and bound them there for optimisation.
+
+    Each column ``j`` of ``Z`` gets paramz's logistic transform onto ``[low_j, high_j]``. The model is
+    evaluated once (twice if some inducing input had to be clipped). In place.
+
+    :param model: a GPy sparse GP (its ``Z`` is [M, d]).
+    :param low: [d].
+    :param high: [d], each entry above ``low``'s.
+    """
+    clipped = np.clip(model.Z.values, low, high)
+    if not np.array_equal(clipped, model.Z.values):
+        model.Z[:] = clipped
+    model.update_model(False)  # one evaluation for all columns, not one per column
+    for j in range(model.Z.shape[1]):
+        model.Z[:, j].constrain_bounded(low[j], high[j], warning=False)
+    model.update_model(True)
 
 
 def train(model: GPy.core.GP, max_iters: int) -> None:

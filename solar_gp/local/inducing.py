@@ -5,14 +5,25 @@ at each update, from its previous ones grown towards M with new pairs (:func:`ne
 A local model can also be kept in its region: the box ``[low - rho, high + rho]`` around its pairs
 (``low``, ``high`` the per-dimension extremes of the pairs it has received, ``rho_j = d_gen /
 sqrt(W_j)`` the generation distance of eq. (11) along dimension j, ``d_gen = sqrt(-2 log w_gen)``),
-with its inducing inputs bounded to the box while they are optimised (:func:`bound_inducing_inputs`).
+with its inducing inputs bounded to the box while they are optimised (:func:`bound_inducing_inputs`,
+which lives with the training in :mod:`solar_gp.gp.training`).
 See docs/choices.md.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from GPy.core import SparseGP
+
+from ..gp.training import bound_inducing_inputs
+
+__all__ = [
+    "bound_inducing_inputs",
+    "generation_radius",
+    "initial_inducing_inputs",
+    "next_inducing_inputs",
+    "region_box",
+    "within_generation_distance",
+]
 
 
 def initial_inducing_inputs(X: np.ndarray, num_inducing: int, rng: np.random.Generator) -> np.ndarray:
@@ -76,22 +87,3 @@ def within_generation_distance(points: np.ndarray, X: np.ndarray, W: np.ndarray,
 def region_box(extent: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)``, each [d]: a model's region, its pairs' extremes ``extent`` [2, d] widened by rho."""
     return extent[0] - rho, extent[1] + rho
-
-
-def bound_inducing_inputs(model: SparseGP, low: np.ndarray, high: np.ndarray) -> None:
-    """Clip the model's inducing inputs into the box [low, high] and bound them there for optimisation.
-
-    Each column ``j`` of ``Z`` gets paramz's logistic transform onto ``[low_j, high_j]``. The model is
-    evaluated once (twice if some inducing input had to be clipped). In place.
-
-    :param model: a GPy sparse GP (its ``Z`` is [M, d]).
-    :param low: [d].
-    :param high: [d], each entry above ``low``'s.
-    """
-    clipped = np.clip(model.Z.values, low, high)
-    if not np.array_equal(clipped, model.Z.values):
-        model.Z[:] = clipped
-    model.update_model(False)  # one evaluation for all columns, not one per column
-    for j in range(model.Z.shape[1]):
-        model.Z[:, j].constrain_bounded(low[j], high[j], warning=False)
-    model.update_model(True)

@@ -15,10 +15,13 @@ which are then weighted by a rule of :mod:`solar_gp.local.mixture` and combined.
 """
 
 import threading
+from typing import NamedTuple
 
 import GPy
 import numpy as np
 
+from solar_gp.gp.lazy import LazyOSGPR
+from solar_gp.gp.rbf import RBFParameters
 from solar_gp.local.mixture import VARIANCE_FLOOR, _check_log_proximity, _moments, _weights, check_rule
 from solar_gp.local.partition import _check_metric
 from solar_gp.validation import as_matrix
@@ -66,7 +69,8 @@ class PredictorSnapshot:
     :param woodbury_vector: K arrays ``[M_k, R]``
     :param woodbury_inv: K arrays ``[M_k, M_k]``
     :param noise_variance: Gaussian likelihood variance of each model, ``[K]``
-    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference)
+    :param kernels: the K GPy kernels (read, or copied if not RBF; never kept by reference), or
+        :class:`~solar_gp.gp.rbf.RBFParameters` for RBF kernels given by their values
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
     :param fallback_log_proximity: None, or a finite number: then there is one model more than centres,
@@ -122,7 +126,7 @@ class PredictorSnapshot:
             "_fallback_log_proximity": fallback_log_proximity,
         }
         if all(_is_plain_rbf(k, input_dim) for k in kernels):
-            state["_kern_variance"] = np.array([k.variance.item() for k in kernels])
+            state["_kern_variance"] = np.array([np.asarray(k.variance).item() for k in kernels])
             state["_lengthscale"] = np.stack(
                 [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
             )
@@ -147,7 +151,8 @@ class PredictorSnapshot:
 
         :param models: K models exposing ``Z``, ``kern``, ``likelihood`` and a ``posterior`` with
             ``woodbury_vector`` ``[M_k, R]`` and ``woodbury_inv`` ``[M_k, M_k]`` (e.g.
-            ``GPy.models.SparseGPRegression`` or ``OSGPR``), without normalizer or mean function
+            ``GPy.models.SparseGPRegression`` or ``OSGPR``), without normalizer or mean function, or
+            :class:`~solar_gp.gp.lazy.LazyOSGPR` models (read from their arrays until built)
         :param centers: model centres, ``[K, d]``
         :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
         :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
@@ -159,9 +164,7 @@ class PredictorSnapshot:
         :param fallback: one more model, a fallback expert (see ``fallback_log_proximity``)
         :param fallback_log_proximity: the fallback expert's log proximity at every query
         """
-        models = list(models) + ([] if fallback is None else [fallback])
-        for m in models:
-            _check_model(m)
+        models = [_predictive(m) for m in list(models) + ([] if fallback is None else [fallback])]
         if not (np.isfinite(output_scale) and output_scale > 0):
             raise ValueError(f"output_scale must be a positive number, got {output_scale!r}")
         s2 = output_scale**2
@@ -171,7 +174,7 @@ class PredictorSnapshot:
             Z=[m.Z for m in models],
             woodbury_vector=[m.posterior.woodbury_vector / output_scale for m in models],
             woodbury_inv=[m.posterior.woodbury_inv / s2 for m in models],
-            noise_variance=[s2 * m.likelihood.variance.item() for m in models],
+            noise_variance=[s2 * m.noise_variance for m in models],
             kernels=[_scaled_kernel(m.kern, s2) for m in models],
             weighting=weighting,
             top_k=top_k,
@@ -395,14 +398,28 @@ class _SingleQueryBuffers:
         self.var_row = self.var[None]  # [1, K]
 
 
-def _check_model(m):
-    """Reject models whose ``predict`` is not the plain Woodbury form with Gaussian noise."""
+class _Predictive(NamedTuple):
+    """What a snapshot reads from one model: Z [M, d], its posterior, noise variance and kernel."""
+
+    Z: np.ndarray
+    posterior: object
+    noise_variance: float
+    kern: object  # a GPy kernel or RBFParameters
+
+
+def _predictive(m) -> _Predictive:
+    """What a snapshot needs of model ``m``, checked: the plain Woodbury form with Gaussian noise."""
+    if isinstance(m, LazyOSGPR):
+        if m.rbf is not None:
+            return _Predictive(m.Z, m.posterior, m.noise_variance, m.rbf)
+        m = m.model
     if not isinstance(m.likelihood, GPy.likelihoods.Gaussian) or m.likelihood.variance.size != 1:
         raise ValueError("models must have a GPy Gaussian likelihood with a single noise variance")
     if getattr(m, "normalizer", None) is not None:
         raise ValueError("models with an output normalizer are not supported")
     if getattr(m, "mean_function", None) is not None:
         raise ValueError("models with a mean function are not supported")
+    return _Predictive(m.Z, m.posterior, m.likelihood.variance.item(), m.kern)
 
 
 def _check_posteriors(Z, woodbury_vector, woodbury_inv, num_models, input_dim):
@@ -435,6 +452,8 @@ def _scaled_kernel(kern, factor):
     """``kern`` itself for ``factor`` 1, else a copy whose covariance is ``factor`` times ``kern``'s."""
     if factor == 1.0:
         return kern
+    if isinstance(kern, RBFParameters):
+        return kern._replace(variance=factor * kern.variance)
     if type(kern) is GPy.kern.RBF:
         scaled = kern.copy()
         scaled.variance = factor * kern.variance.item()
@@ -443,7 +462,9 @@ def _scaled_kernel(kern, factor):
 
 
 def _is_plain_rbf(kern, input_dim):
-    """Whether ``kern`` is exactly ``GPy.kern.RBF`` acting on all ``input_dim`` inputs."""
+    """Whether ``kern`` is RBFParameters or exactly ``GPy.kern.RBF`` acting on all ``input_dim`` inputs."""
+    if isinstance(kern, RBFParameters):
+        return True
     return (
         type(kern) is GPy.kern.RBF
         and kern.input_dim == input_dim

@@ -16,11 +16,10 @@ import GPy
 import numpy as np
 
 from ..gp import OSGPR
+from ..gp.lazy import LazyOSGPR
 from ..gp.linalg import single_threaded
-from ..gp.training import train
 from ..validation import as_count, as_matrix, as_real, matching_rows
 from .inducing import (
-    bound_inducing_inputs,
     generation_radius,
     initial_inducing_inputs,
     next_inducing_inputs,
@@ -50,8 +49,8 @@ LOCAL_PRECISION_SHARPNESS = 4.0
 class _State:
     """Everything an update replaces, swapped in one assignment so a failed update changes nothing."""
 
-    base: OSGPR
-    local: tuple[OSGPR, ...]
+    base: LazyOSGPR  # the models, built as GPy models only when asked for (docs/training.md)
+    local: tuple[LazyOSGPR, ...]
     partition: Partition
     extents: np.ndarray  # [K, 2, d] the smallest and largest input of each local model's pairs
     output_scale: float  # the models learn Y / output_scale
@@ -208,26 +207,22 @@ class SolarGP:
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
         rng = np.random.default_rng(self.seed)
         first = self._optimized(
-            OSGPR(
-                X,
-                Y,
-                kernel,
-                initial_inducing_inputs(X, self.num_inducing, rng),
-                likelihood=likelihood,
-                name="local_0",
-            )
-        )
-        base = (
-            first.copy()
-            if self.base_inducing == self.num_inducing
-            else self._optimized(
+            LazyOSGPR.from_model(
                 OSGPR(
                     X,
                     Y,
-                    first.kern.copy(),
-                    initial_inducing_inputs(X, self.base_inducing, rng),
-                    likelihood=first.likelihood.copy(),
+                    kernel,
+                    initial_inducing_inputs(X, self.num_inducing, rng),
+                    likelihood=likelihood,
+                    name="local_0",
                 )
+            )
+        )
+        base = (
+            LazyOSGPR.from_model(first.model.copy())
+            if self.base_inducing == self.num_inducing
+            else self._optimized(
+                first.successor(X, Y, initial_inducing_inputs(X, self.base_inducing, rng), prior=None)
             )
         )
         base.name = "base"
@@ -266,12 +261,10 @@ class SolarGP:
             state.base.update(
                 X,
                 Y,
-                Z=next_inducing_inputs(
-                    state.base.Z.values, X, self.base_inducing, self.inducing_refresh, rng
-                ),
+                Z=next_inducing_inputs(state.base.Z, X, self.base_inducing, self.inducing_refresh, rng),
             )
         )
-        W = _metric(base.kern)
+        W = _model_metric(base)
         labels, partition = state.partition.assign(
             X, W, self.w_gen, max_models=self.max_models, on_cap=self.on_cap
         )
@@ -291,12 +284,10 @@ class SolarGP:
                 model = local[k].update(
                     Xk,
                     Yk,
-                    Z=next_inducing_inputs(
-                        local[k].Z.values, Xk, self.num_inducing, self.inducing_refresh, rng
-                    ),
+                    Z=next_inducing_inputs(local[k].Z, Xk, self.num_inducing, self.inducing_refresh, rng),
                 )
             if region is not None:
-                bound_inducing_inputs(model, *region)
+                model.bound_inducing_inputs(*region)
             model = self._optimized(model)
             if is_new:
                 local.append(model)
@@ -316,8 +307,8 @@ class SolarGP:
         )
 
     def _new_local(
-        self, base: OSGPR, W: np.ndarray, X, Y, region: tuple[np.ndarray, np.ndarray] | None, rng
-    ) -> OSGPR:
+        self, base: LazyOSGPR, W: np.ndarray, X, Y, region: tuple[np.ndarray, np.ndarray] | None, rng
+    ) -> LazyOSGPR:
         """A new local model for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3).
 
         Its inducing inputs are up to M of its pairs, then (when seeded with a prior) base inducing
@@ -326,8 +317,8 @@ class SolarGP:
         """
         Z = initial_inducing_inputs(X, self.num_inducing, rng)
         if self.new_model_seeding == "hyperparameters":
-            return OSGPR(X, Y, base.kern.copy(), Z, likelihood=base.likelihood.copy())
-        Zb = base.Z.values
+            return base.successor(X, Y, Z, prior=None)
+        Zb = base.Z
         candidates = np.argsort(np.sum((Zb - X.mean(axis=0)) ** 2, axis=1))
         prior = base.streaming_prior()
         if self.new_model_seeding == "restricted":
@@ -340,7 +331,7 @@ class SolarGP:
                 np.all((Zb[candidates] >= region[0]) & (Zb[candidates] <= region[1]), axis=1)
             ]
         Z = np.vstack([Z, Zb[candidates[: self.num_inducing - Z.shape[0]]]])
-        return OSGPR(X, Y, base.kern.copy(), Z, prior=prior, likelihood=base.likelihood.copy())
+        return base.successor(X, Y, Z, prior=prior)
 
     def _region(self, extent: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """The box ``(low, high)`` a local model's inducing inputs stay in, or None (``inducing_region``)."""
@@ -348,8 +339,8 @@ class SolarGP:
             return None
         return region_box(extent, generation_radius(W, self.w_gen))
 
-    def _optimized(self, model: OSGPR) -> OSGPR:
-        train(model, self.max_iters)
+    def _optimized(self, model: LazyOSGPR) -> LazyOSGPR:
+        model.train(self.max_iters)
         return model
 
     # ------------------------------------------------------------------ prediction
@@ -381,7 +372,7 @@ class SolarGP:
         state = self._require_state()
         return PredictorSnapshot.from_models(*self._mixture_models(state), **self._mixture_options(state))
 
-    def _mixture_models(self, state: _State) -> tuple[tuple[OSGPR, ...], np.ndarray, np.ndarray]:
+    def _mixture_models(self, state: _State) -> tuple[tuple[LazyOSGPR, ...], np.ndarray, np.ndarray]:
         """The local models, their centres and the metric ``gain W`` the mixture weighs them with."""
         _, gain = self._mixture_rule()
         return state.local, state.partition.centers, gain * self.W
@@ -439,12 +430,12 @@ class SolarGP:
     @property
     def base_model(self) -> OSGPR:
         """The base model: one streaming sparse GP over all pairs (of ``Y / s``), the source of W."""
-        return self._require_state().base
+        return self._require_state().base.model
 
     @property
     def local_models(self) -> tuple[OSGPR, ...]:
         """The K local models (of ``Y / s``, see ``scale_outputs``)."""
-        return self._require_state().local
+        return tuple(model.model for model in self._require_state().local)
 
     @property
     def num_models(self) -> int:
@@ -474,7 +465,7 @@ class SolarGP:
     @property
     def W(self) -> np.ndarray:
         """[d] the diagonal of the metric of eq. (11), 1 / lengthscale^2 of the base model."""
-        return _metric(self._require_state().base.kern)
+        return _model_metric(self._require_state().base)
 
     @property
     def input_dim(self) -> int:
@@ -532,6 +523,14 @@ def _grown_extent(extent: np.ndarray | None, X: np.ndarray) -> np.ndarray:
     if extent is not None:
         low, high = np.minimum(extent[0], low), np.maximum(extent[1], high)
     return np.stack([low, high])
+
+
+def _model_metric(model: LazyOSGPR) -> np.ndarray:
+    """[d] the metric W of ``model``'s kernel (see :func:`_metric`), read from its values while it can."""
+    rbf = model.rbf
+    if rbf is None:
+        return _metric(model.model.kern)
+    return 1.0 / np.broadcast_to(rbf.lengthscale, (model.input_dim,)) ** 2
 
 
 def _metric(kern) -> np.ndarray:
