@@ -462,9 +462,9 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
 def _lazy(value):
     """A loaded state field as SolarGP holds it: its GPy models (already built) as LazyOSGPR."""
     if isinstance(value, OSGPR):
-        return LazyOSGPR.from_model(value)
+        return LazyOSGPR(value)
     if isinstance(value, tuple) and all(isinstance(item, OSGPR) for item in value):
-        return tuple(LazyOSGPR.from_model(item) for item in value)
+        return tuple(LazyOSGPR(item) for item in value)
     return value
 
 

@@ -1,21 +1,26 @@
 """``LazyOSGPR``: a streaming sparse GP kept as plain arrays, built as a GPy ``OSGPR`` when asked for.
 
 Building a GPy model (paramz's parameter tree, GPy's constructor, copies of the kernel and the
-likelihood, its first evaluation) costs more than optimising it on the lean path at SOLAR-GP's sizes.
-A ``LazyOSGPR`` is, until something asks for the GPy model, only what the model is made of: its batch
-``(X, Y)``, its parameters as GPy's ``param_array`` (inducing inputs, the RBF kernel's variance and
-lengthscales, the noise variance), their constraints (paramz's transforms), the streaming prior and the
-bound evaluated at the parameters (the posterior). It is updated, optimised (with
-:class:`~solar_gp.gp.lean.LeanObjective` and the same L-BFGS-B call as GPy's) and predicts from these
+likelihood, its first evaluation) costs as much as a third of optimising it on the lean path at
+SOLAR-GP's sizes. A ``LazyOSGPR`` is, until something asks for the GPy model, only what the model is
+made of: its batch ``(X, Y)``, its parameters as GPy's ``param_array`` (inducing inputs, the RBF
+kernel's variance and lengthscales, the noise variance), their constraints (paramz's transforms), the
+streaming prior and the bound evaluated at the parameters (the posterior). It is updated, optimised
+(:class:`~solar_gp.gp.lean.LeanObjective`, the same L-BFGS-B call as GPy's) and predicts from these
 arrays; :attr:`LazyOSGPR.model` builds the ``OSGPR`` once, with exactly these parameters and
-constraints, and from then on that model is the truth (a change made to it is what the next update
+constraints, and from then on that model is the model (a change made to it is what the next update
 starts from).
 
-A model the lean path does not cover (another kernel, priors, ``lean_path(False)``) is built at once,
-and every step then runs on the GPy model, as ``OSGPR`` alone does. See docs/training.md.
+Every step does what it does to an ``OSGPR`` (:meth:`OSGPR.update <solar_gp.OSGPR.update>`,
+:func:`~solar_gp.gp.training.bound_inducing_inputs`, :func:`~solar_gp.gp.training.train`) with the
+same arithmetic, so the results are those of the GPy models to the last bit. A model the lean path
+does not cover (another kernel, priors, ``lean_path(False)``) is built at once and every step runs on
+the GPy model. See docs/training.md.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from paramz.transformations import Logistic
@@ -37,72 +42,66 @@ from .streaming import StreamingPrior
 from .training import bound_inducing_inputs, floor_noise, floored_noise_variance, is_noise_floored, train
 
 
+@dataclass
+class _Arrays:
+    """A model not built yet: everything its GPy model would be built from."""
+
+    X: np.ndarray  # [N, d] checked, owned
+    Y: np.ndarray  # [N, R]
+    parameters: np.ndarray  # [P] GPy's param_array
+    layout: ParameterLayout
+    prior: StreamingPrior | None
+    kernel: object  # a GPy.kern.RBF carrying the kernel's constraints; shared, never modified
+    likelihood: object  # a GPy.likelihoods.Gaussian carrying the noise's constraints; likewise
+    name: str
+    Z_bounds: tuple[np.ndarray, np.ndarray] | None = None  # [d] each, from bound_inducing_inputs
+    evaluation: Evaluation | None = None  # the bound at ``parameters``, once evaluated
+
+
 class LazyOSGPR:
     """An :class:`~solar_gp.OSGPR` held as plain arrays until its GPy model is asked for (:attr:`model`).
 
-    Made by :meth:`from_model` (a GPy model, already built) and by :meth:`update` and
-    :meth:`successor` (the next models). :meth:`bound_inducing_inputs` and :meth:`train` prepare and
-    optimise a new model in place, as they would an ``OSGPR``; prediction, the posterior and the
-    streaming prior need no GPy model.
+    Made from a GPy model (``LazyOSGPR(model)``, built already) and by :meth:`update` and
+    :meth:`successor` (the next models, not built). :meth:`bound_inducing_inputs` and :meth:`train`
+    prepare and optimise a new model in place, as they would an ``OSGPR``; prediction, the posterior
+    and the streaming prior need no GPy model.
+
+    :param model: the GPy model.
     """
 
-    def __init__(
-        self,
-        X: np.ndarray,
-        Y: np.ndarray,
-        parameters: np.ndarray,
-        layout: ParameterLayout,
-        prior: StreamingPrior | None,
-        kernel,
-        likelihood,
-        name: str,
-    ):
-        """A model not built yet (use :meth:`from_model`, :meth:`update` or :meth:`successor`).
-
-        :param X: [N, d] checked batch inputs; ``Y`` [N, R] its outputs (kept, not copied).
-        :param parameters: [P] GPy's ``param_array`` of the model (kept, not copied).
-        :param layout: where Z, the kernel's and the noise's parameters sit in ``parameters``.
-        :param prior: the old posterior, or None.
-        :param kernel: a ``GPy.kern.RBF`` whose constraints the model's kernel has (never modified).
-        :param likelihood: a ``GPy.likelihoods.Gaussian``, likewise, for the noise variance.
-        :param name: the GPy model's name.
-        """
-        self._model: OSGPR | None = None
-        self._X, self._Y, self._parameters, self._layout = X, Y, parameters, layout
-        self._prior, self._kernel, self._likelihood, self._name = prior, kernel, likelihood, name
-        self._Z_bounds: tuple[np.ndarray, np.ndarray] | None = None
-        self._evaluation: Evaluation | None = None
+    def __init__(self, model: OSGPR):
+        if not isinstance(model, OSGPR):
+            raise ValueError(f"model must be an OSGPR, got {type(model).__name__}")
+        self._model: OSGPR | None = model
+        self._arrays: _Arrays | None = None
 
     @classmethod
-    def from_model(cls, model: OSGPR) -> LazyOSGPR:
-        """A built model: every step runs on ``model``, and its successors start from it."""
+    def _deferred(cls, arrays: _Arrays) -> LazyOSGPR:
         lazy = cls.__new__(cls)
-        lazy._model = model
+        lazy._model, lazy._arrays = None, arrays
         return lazy
 
     # ------------------------------------------------------------------ the GPy model
 
     @property
     def is_built(self) -> bool:
-        """Whether the GPy model exists (then it, not the arrays, holds the model)."""
+        """Whether the GPy model exists (then it, not the arrays, is the model)."""
         return self._model is not None
 
     @property
     def model(self) -> OSGPR:
         """The GPy model, built on first access with this model's parameters, constraints and prior."""
         if self._model is None:
-            layout, parameters = self._layout, self._parameters
-            kernel, likelihood = self._kernel.copy(), self._likelihood.copy()
-            kernel[:] = parameters[layout.variance : layout.noise]
-            likelihood[:] = parameters[layout.noise : layout.noise + 1]
-            Z = parameters[layout.Z].reshape(layout.Z_shape)
+            a = self._arrays
+            kernel, likelihood = a.kernel.copy(), a.likelihood.copy()
+            kernel[:] = a.parameters[a.layout.variance : a.layout.noise]
+            likelihood[:] = a.parameters[a.layout.noise : a.layout.noise + 1]
+            Z = a.parameters[a.layout.Z].reshape(a.layout.Z_shape)
             with single_threaded_blas():
-                model = OSGPR(
-                    self._X, self._Y, kernel, Z, prior=self._prior, likelihood=likelihood, name=self._name
-                )
-                if self._Z_bounds is not None:
-                    bound_inducing_inputs(model, *self._Z_bounds)
-            self._model = model
+                model = OSGPR(a.X, a.Y, kernel, Z, prior=a.prior, likelihood=likelihood, name=a.name)
+                if a.Z_bounds is not None:
+                    bound_inducing_inputs(model, *a.Z_bounds)
+            self._model, self._arrays = model, None
         return self._model
 
     # ------------------------------------------------------------------ what the model is
@@ -110,38 +109,38 @@ class LazyOSGPR:
     @property
     def name(self) -> str:
         """The GPy model's name."""
-        return self._model.name if self.is_built else self._name
+        return self._model.name if self.is_built else self._arrays.name
 
     @name.setter
     def name(self, value: str) -> None:
         if self.is_built:
             self._model.name = value
         else:
-            self._name = value
+            self._arrays.name = value
 
     @property
     def Z(self) -> np.ndarray:
         """[M, d] the inducing inputs."""
         if self.is_built:
             return self._model.Z.values
-        return self._parameters[self._layout.Z].reshape(self._layout.Z_shape)
+        return self._arrays.parameters[self._arrays.layout.Z].reshape(self._arrays.layout.Z_shape)
 
     @property
     def input_dim(self) -> int:
         """d."""
-        return self._model.input_dim if self.is_built else self._X.shape[1]
+        return self._model.input_dim if self.is_built else self._arrays.X.shape[1]
 
     @property
     def output_dim(self) -> int:
         """R."""
-        return self._model.output_dim if self.is_built else self._Y.shape[1]
+        return self._model.output_dim if self.is_built else self._arrays.Y.shape[1]
 
     @property
     def noise_variance(self) -> float:
         """The Gaussian noise variance."""
         if self.is_built:
             return self._model.likelihood.variance.item()
-        return float(self._parameters[self._layout.noise])
+        return float(self._arrays.parameters[self._arrays.layout.noise])
 
     @property
     def rbf(self) -> RBFParameters | None:
@@ -151,17 +150,18 @@ class LazyOSGPR:
             if not is_plain_rbf(kern, self._model.input_dim):
                 return None
             return RBFParameters(kern.variance.item(), np.array(kern.lengthscale.values))
-        layout = self._layout
-        return RBFParameters(float(self._parameters[layout.variance]), self._parameters[layout.lengthscale])
+        parameters, layout = self._arrays.parameters, self._arrays.layout
+        return RBFParameters(float(parameters[layout.variance]), parameters[layout.lengthscale].copy())
 
     @property
     def posterior(self):
         """The posterior at the current parameters (a :class:`~solar_gp.gp.inference.StreamingPosterior`)."""
         if self.is_built:
             return self._model.posterior
-        if self._evaluation is None:
-            self._evaluation = self._objective().evaluate_parameters(self._parameters)
-        return self._evaluation.result[0]
+        a = self._arrays
+        if a.evaluation is None:
+            a.evaluation = self._objective().evaluate_parameters(a.parameters)
+        return a.evaluation.result[0]
 
     def streaming_prior(self) -> StreamingPrior:
         """The posterior over f(Z) under the current hyperparameters, frozen, for the next batch."""
@@ -172,8 +172,8 @@ class LazyOSGPR:
     def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
         """``(mean [N, R], var [N, 1])`` at X [N, d], noise included, as ``OSGPR.predict`` gives them.
 
-        GPy's prediction from the posterior, with a plain RBF kernel evaluated in numpy on the lean path
-        (built or not, so that building the model changes no prediction).
+        GPy's prediction from the posterior, with a plain RBF kernel evaluated in numpy on the lean
+        path, built or not (so building the model changes no prediction).
         """
         rbf = self.rbf
         if rbf is None or not lean_path_enabled():
@@ -190,12 +190,13 @@ class LazyOSGPR:
         As :meth:`OSGPR.update <solar_gp.OSGPR.update>`: this model's kernel and noise parameters and
         their constraints; inducing inputs Z [M', d] (this model's by default), free.
         """
-        return self.successor(
-            X, Y, self.Z if Z is None else Z, prior=self.streaming_prior(), name=self.name
-        )
+        return self.successor(X, Y, self.Z if Z is None else Z, prior=self.streaming_prior(), name=self.name)
 
     def successor(self, X, Y, Z, *, prior: StreamingPrior | None, name: str = "osgpr") -> LazyOSGPR:
         """A new model of this one's kernel and noise parameters (and constraints), not yet optimised.
+
+        Built at once (as ``OSGPR(X, Y, kern.copy(), Z, prior=prior, likelihood=likelihood.copy())``)
+        when the lean path does not cover it.
 
         :param X: [N, d] its batch; ``Y`` [N, R].
         :param Z: [M', d] its inducing inputs (free).
@@ -203,21 +204,23 @@ class LazyOSGPR:
         :param name: the GPy model's name.
         """
         if self.is_built:
-            kernel, likelihood = self._model.kern, self._model.likelihood
-            if lean_path_unsupported(self._model) is not None:
-                return LazyOSGPR.from_model(
-                    OSGPR(X, Y, kernel.copy(), Z, prior=prior, likelihood=likelihood.copy(), name=name)
+            model = self._model
+            if lean_path_unsupported(model) is not None:
+                return LazyOSGPR(
+                    OSGPR(X, Y, model.kern.copy(), Z, prior=prior, likelihood=model.likelihood.copy(), name=name)
                 )
-            kernel, likelihood = kernel.copy(), likelihood.copy()  # the templates: never modified
-            values = self._model.param_array[self._model.Z.size :]
-        elif not lean_path_enabled():
-            return LazyOSGPR.from_model(self.model).successor(X, Y, Z, prior=prior, name=name)
+            kernel, likelihood = model.kern.copy(), model.likelihood.copy()  # kept unmodified from here
+            values = model.param_array[model.Z.size :]
         else:
-            kernel, likelihood = self._kernel, self._likelihood
-            values = self._parameters[self._layout.variance :]
+            a = self._arrays
+            kernel, likelihood, values = a.kernel, a.likelihood, a.parameters[a.layout.variance :]
         X, Y, Z = checked_batch(X, Y, self.input_dim, Z, prior)
         layout = ParameterLayout(Z.shape, values.size - 2)
-        return LazyOSGPR(X, Y, np.concatenate([Z.ravel(), values]), layout, prior, kernel, likelihood, name)
+        arrays = _Arrays(X, Y, np.concatenate([Z.ravel(), values]), layout, prior, kernel, likelihood, name)
+        successor = LazyOSGPR._deferred(arrays)
+        if not lean_path_enabled():
+            successor.model  # GPy's path throughout: built now, as OSGPR.update builds it
+        return successor
 
     # ------------------------------------------------------------------ preparing and optimising
 
@@ -230,58 +233,62 @@ class LazyOSGPR:
         if self.is_built:
             bound_inducing_inputs(self._model, low, high)
             return
-        Z = np.clip(self.Z, low, high)
-        self._parameters[self._layout.Z] = Z.ravel()
-        self._Z_bounds = (np.array(low, dtype=float), np.array(high, dtype=float))
-        self._evaluation = None
+        a = self._arrays
+        a.parameters[a.layout.Z] = np.clip(self.Z, low, high).ravel()
+        a.Z_bounds = (np.array(low, dtype=float), np.array(high, dtype=float))
+        a.evaluation = None
 
     def train(self, max_iters: int) -> None:
         """Optimise the model (at most ``max_iters`` iterations; none at 0) with its noise floored.
 
-        As :func:`solar_gp.gp.training.train` does to the GPy model: the same bound, transforms and
-        L-BFGS-B call, so the same optimum. If the bound cannot be evaluated the exception propagates
-        (as the GPy model's constructor raises it).
+        As :func:`solar_gp.gp.training.train` does to the GPy model: the same floor, bound, transforms
+        and L-BFGS-B call, so the same optimum. If the bound cannot be evaluated the exception
+        propagates (as the GPy model's constructor raises it) and the model keeps its parameters.
         """
         if self.is_built:
             train(self._model, max_iters)
             return
-        noise = self._layout.noise
-        self._parameters[noise] = floored_noise_variance(self._parameters[noise])
-        if not is_noise_floored(self._likelihood):
-            self._likelihood = self._likelihood.copy()
-            self._likelihood[:] = self._parameters[noise : noise + 1]
-            floor_noise(self._likelihood)
-            self._parameters[noise] = self._likelihood.variance.item()
-        objective = self._objective()
+        a = self._arrays
+        noise = a.layout.noise
+        parameters = a.parameters.copy()
+        parameters[noise] = floored_noise_variance(parameters[noise])
+        likelihood = a.likelihood
+        if not is_noise_floored(likelihood):
+            likelihood = likelihood.copy()
+            likelihood[:] = parameters[noise : noise + 1]
+            floor_noise(likelihood)
+            parameters[noise] = likelihood.variance.item()
+        objective = self._objective(parameters, likelihood)
         if max_iters > 0 and objective.num_free > 0:
             with single_threaded_blas():
-                optimum = minimize(objective, objective.start, max_iters)
-            self._parameters, self._evaluation = optimum.evaluation.parameters, optimum.evaluation
+                evaluation = minimize(objective, objective.start, max_iters).evaluation
         else:
-            self._evaluation = objective.evaluate_parameters(self._parameters)
+            evaluation = objective.evaluate_parameters(parameters)
+        a.parameters, a.likelihood, a.evaluation = evaluation.parameters, likelihood, evaluation
 
-    def _objective(self) -> LeanObjective:
-        """The bound as a function of the optimiser's point, from the current parameters."""
+    def _objective(self, parameters: np.ndarray | None = None, likelihood=None) -> LeanObjective:
+        """The bound as a function of the optimiser's point, from ``parameters`` (the current ones)."""
+        a = self._arrays
         return LeanObjective(
-            self._X,
-            self._Y,
-            self._prior,
-            self._parameters,
-            self._layout,
-            self._constraints(),
+            a.X,
+            a.Y,
+            a.prior,
+            a.parameters if parameters is None else parameters,
+            a.layout,
+            self._constraints(a.likelihood if likelihood is None else likelihood),
             allowed_failures=OSGPR._allowed_failures,
         )
 
-    def _constraints(self) -> Constraints:
+    def _constraints(self, likelihood) -> Constraints:
         """paramz's constraints of the parameters: the kernel's, the noise's and the inducing bounds."""
-        layout = self._layout
+        a = self._arrays
         constraints = [
             (transform, indices + offset)
-            for part, offset in ((self._kernel, layout.variance), (self._likelihood, layout.noise))
+            for part, offset in ((a.kernel, a.layout.variance), (likelihood, a.layout.noise))
             for transform, indices in part.constraints.items()
         ]
-        if self._Z_bounds is not None:
-            M, d = layout.Z_shape
-            for j, (low, high) in enumerate(zip(*self._Z_bounds)):
+        if a.Z_bounds is not None:
+            M, d = a.layout.Z_shape
+            for j, (low, high) in enumerate(zip(*a.Z_bounds)):
                 constraints.append((Logistic(low, high), j + d * np.arange(M)))
         return tuple(constraints)

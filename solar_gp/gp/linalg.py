@@ -145,24 +145,6 @@ def solve_lower_transpose(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return _solve_triangular(L, B, trans=1)
 
 
-def inverse_lower(L: np.ndarray) -> np.ndarray:
-    """``L^-1`` [M, M] for lower-triangular L [M, M] (zeros above the diagonal), by LAPACK's dtrtri.
-
-    For a factor used in several solves of one evaluation: at a few dozen rows OpenBLAS's triangular
-    solve costs several matrix products, so one inverse and products are faster than the solves.
-    """
-    if L.shape[0] == 0:
-        return np.zeros((0, 0))
-    inverse, info = lapack.dtrtri(L, lower=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(
-            f"triangular inverse failed: diagonal entry {info} of the factor is zero"
-            if info > 0
-            else f"LAPACK dtrtri error {info}"
-        )
-    return inverse
-
-
 def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``(L L')^-1 B`` from the lower Cholesky factor L: [M, M], B: [M, K]."""
     return solve_lower_transpose(L, solve_lower(L, B))

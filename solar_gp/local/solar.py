@@ -207,7 +207,7 @@ class SolarGP:
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
         rng = np.random.default_rng(self.seed)
         first = self._optimized(
-            LazyOSGPR.from_model(
+            LazyOSGPR(
                 OSGPR(
                     X,
                     Y,
@@ -219,7 +219,7 @@ class SolarGP:
             )
         )
         base = (
-            LazyOSGPR.from_model(first.model.copy())
+            LazyOSGPR(first.model.copy())
             if self.base_inducing == self.num_inducing
             else self._optimized(
                 first.successor(X, Y, initial_inducing_inputs(X, self.base_inducing, rng), prior=None)
