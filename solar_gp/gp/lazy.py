@@ -1,8 +1,8 @@
 """``LazyOSGPR``: a streaming sparse GP kept as plain arrays, built as a GPy ``OSGPR`` when asked for.
 
 Building a GPy model (paramz's parameter tree, GPy's constructor, copies of the kernel and the
-likelihood, its first evaluation) costs as much as a third of optimising it on the lean path at
-SOLAR-GP's sizes. A ``LazyOSGPR`` is, until something asks for the GPy model, only what the model is
+likelihood, its first evaluation) is about a third of a model's update on the lean path at SOLAR-GP's
+sizes. A ``LazyOSGPR`` is, until something asks for the GPy model, only what the model is
 made of: its batch ``(X, Y)``, its parameters as GPy's ``param_array`` (inducing inputs, the RBF
 kernel's variance and lengthscales, the noise variance), their constraints (paramz's transforms), the
 streaming prior and the bound evaluated at the parameters (the posterior). It is updated, optimised

@@ -2,13 +2,16 @@
 
 GPy's ``optimize`` sets every trial point into the model, which re-runs paramz's bookkeeping and
 GPy's kernel calls, and costs several times the bound's own arithmetic at SOLAR-GP's sizes. Here the
-bound is a function of the model's ``optimizer_array`` (the free parameters in the transforms' space,
-exactly as GPy's optimiser sees them): each trial point is mapped through the model's own transforms
-(``f``, ``gradfactor``), the RBF kernel's matrices and gradients are evaluated in numpy
-(:mod:`solar_gp.gp.rbf`), and the bound and its matrix gradients come from the one implementation,
-:func:`solar_gp.gp.inference.evaluate_bound`. It runs as a GPy optimiser (:class:`LeanLBFGSB`), so
-``OSGPR.optimize`` stays GPy's (the run is recorded in ``optimization_runs``); the optimum is written
-into the model once, at the end, with the evaluation already made there. See docs/training.md.
+bound is a function of the optimiser's point (:class:`LeanObjective`: the free parameters in the
+transforms' space, exactly as GPy's optimiser sees a model's ``optimizer_array``): each trial point is
+mapped through paramz's transforms (``f``, ``gradfactor``), the RBF kernel's matrices and gradients
+are evaluated in numpy (:mod:`solar_gp.gp.rbf`), and the bound and its matrix gradients come from the
+one implementation, :func:`solar_gp.gp.inference.evaluate_bound`. The objective is built from plain
+arrays (a GPy model's with :meth:`LeanObjective.of_model`, or a model not built yet's, see
+:mod:`solar_gp.gp.lazy`), and :func:`minimize` is the one L-BFGS-B call. For a GPy model it runs as a
+GPy optimiser (:class:`LeanLBFGSB`), so ``OSGPR.optimize`` stays GPy's (the run is recorded in
+``optimization_runs``); the optimum is written into the model once, at the end, with the evaluation
+already made there. See docs/training.md.
 
 Covered: an :class:`~solar_gp.OSGPR` whose kernel is exactly ``GPy.kern.RBF`` (ARD or not, on all
 inputs) and whose parameters carry no priors. Anything else is left to GPy's ``optimize``.
@@ -84,6 +87,13 @@ def lean_path_unsupported(model) -> str | None:
     return None
 
 
+def stacked_inputs(X: np.ndarray, prior: StreamingPrior | None) -> np.ndarray:
+    """[M_a + N, d] the old inducing inputs above the batch X [N, d]: the columns of ``[Kba, Kbf]``."""
+    if prior is None or prior.num_inducing == 0:
+        return np.vstack([X[:0], X])
+    return np.vstack([prior.Z, X])
+
+
 def evaluate_rbf_bound(
     X: np.ndarray,
     Y: np.ndarray,
@@ -92,6 +102,8 @@ def evaluate_rbf_bound(
     lengthscale: np.ndarray,
     noise_variance: float,
     prior: StreamingPrior | None,
+    *,
+    others: np.ndarray | None = None,
 ) -> tuple[Bound, float, np.ndarray, np.ndarray]:
     """The bound with an RBF kernel evaluated in numpy, and its gradients with respect to the kernel.
 
@@ -99,11 +111,12 @@ def evaluate_rbf_bound(
     :param variance: the RBF variance; ``lengthscale`` [d] (ARD) or [1].
     :param noise_variance: the Gaussian noise variance.
     :param prior: the old posterior, or None for the first batch.
+    :param others: [M_a + N, d] ``stacked_inputs(X, prior)``, when the caller keeps it.
     :returns: ``(bound, dL/dvariance, dL/dlengthscale, dL/dZ [M_b, d])``.
     """
     has_old = prior is not None and prior.num_inducing > 0
     Z_a = prior.Z if has_old else X[:0]
-    others = np.vstack([Z_a, X])  # [M_a + N, d]: K(Z, others) = [Kba, Kbf]
+    others = stacked_inputs(X, prior) if others is None else others  # K(Z, others) = [Kba, Kbf]
     M_a = Z_a.shape[0]
     Kbb = rbf(Z, None, variance, lengthscale)
     K_others = rbf(Z, others, variance, lengthscale)  # [M_b, M_a + N]
@@ -126,7 +139,7 @@ def evaluate_rbf_bound(
     dlengthscale = dlengthscale + others_gradients[1]
     dZ += others_gradients[2]
     if has_old:
-        old_gradients = rbf_gradients(bound.dL_dKaa, Kaa, Z_a, Z_a, variance, lengthscale)
+        old_gradients = rbf_gradients(bound.dL_dKaa, Kaa, Z_a, Z_a, variance, lengthscale, inputs=False)
         dvariance += old_gradients[0]
         dlengthscale = dlengthscale + old_gradients[1]
     return bound, dvariance, dlengthscale, dZ
@@ -149,18 +162,22 @@ class ParameterLayout(NamedTuple):
 
     @property
     def Z(self) -> slice:
+        """The entries of Z, row by row."""
         return slice(0, self.Z_shape[0] * self.Z_shape[1])
 
     @property
     def variance(self) -> int:
+        """The entry of the kernel variance."""
         return self.Z.stop
 
     @property
     def lengthscale(self) -> slice:
+        """The entries of the lengthscales."""
         return slice(self.variance + 1, self.variance + 1 + self.num_lengthscales)
 
     @property
     def noise(self) -> int:
+        """The entry of the noise variance."""
         return self.lengthscale.stop
 
 
@@ -198,6 +215,7 @@ class LeanObjective:
         last_gradient: np.ndarray | None = None,
     ):
         self._X, self._Y, self._prior = X, Y, prior
+        self._others = stacked_inputs(X, prior)  # the same at every evaluation
         self._layout = layout
         self._start = np.array(parameters, dtype=float)  # [P]
         self._free = np.ones(layout.size, dtype=bool)
@@ -263,6 +281,7 @@ class LeanObjective:
             parameters[layout.lengthscale],
             parameters[layout.noise],
             self._prior,
+            others=self._others,
         )
         gradient = np.empty_like(parameters)
         gradient[layout.Z] = dZ.ravel()

@@ -32,8 +32,13 @@ def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.
     zero on the diagonal of ``K(X1, X1)``.
     """
     A = X1 / lengthscale
-    B = A if X2 is None else X2 / lengthscale
-    squared_distance = (A**2).sum(1)[:, None] + (B**2).sum(1)[None, :] - 2.0 * A @ B.T
+    A_norms = (A**2).sum(1)
+    if X2 is None:
+        B, B_norms = A, A_norms
+    else:
+        B = X2 / lengthscale
+        B_norms = (B**2).sum(1)
+    squared_distance = A_norms[:, None] + B_norms[None, :] - 2.0 * A @ B.T
     if X2 is None:
         np.fill_diagonal(squared_distance, 0.0)
     np.maximum(squared_distance, 0.0, out=squared_distance)
@@ -41,12 +46,20 @@ def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.
 
 
 def rbf_gradients(
-    dL_dK: np.ndarray, K: np.ndarray, X1: np.ndarray, X2: np.ndarray, variance: float, lengthscale: np.ndarray
-) -> tuple[float, np.ndarray, np.ndarray]:
+    dL_dK: np.ndarray,
+    K: np.ndarray,
+    X1: np.ndarray,
+    X2: np.ndarray,
+    variance: float,
+    lengthscale: np.ndarray,
+    *,
+    inputs: bool = True,
+) -> tuple[float, np.ndarray, np.ndarray | None]:
     """``(dL/dvariance, dL/dlengthscale, dL/dX1)`` of ``L(K)`` through ``K = K(X1, X2)`` (X2 held fixed).
 
     :param dL_dK: [N1, N2] the gradient of L with respect to the matrix K.
     :param K: [N1, N2] ``rbf(X1, X2, variance, lengthscale)``.
+    :param inputs: whether to compute ``dL/dX1`` (None in its place otherwise, for fixed inputs).
     :returns: a float, an array shaped like ``lengthscale`` and [N1, d]. For a symmetric ``K(X, X)``
         with a symmetric dL_dK, the gradient with respect to X is twice the returned ``dL/dX1``.
     """
@@ -58,7 +71,7 @@ def rbf_gradients(
         dL_dlengthscale = squared_differences.sum(keepdims=True) / lengthscale**3
     else:
         dL_dlengthscale = squared_differences / lengthscale**3
-    dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
+    dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2 if inputs else None
     return float(G.sum()) / variance, dL_dlengthscale, dL_dX1
 
 
