@@ -226,6 +226,7 @@ class LeanObjective:
         for transform, indices in constraints:
             if transform is not FIXED:
                 self._transforms.append((transform, indices[self._free[indices]]))
+        self._all_free = bool(self._free.all())
         self._last_gradient = last_gradient
         self._allowed_failures = allowed_failures
         self._failures = 0
@@ -264,8 +265,11 @@ class LeanObjective:
 
     def parameters(self, x: np.ndarray) -> np.ndarray:
         """[P] the ``param_array`` for the optimiser's point x [P_free] (the transforms' ``f``)."""
-        parameters = self._start.copy()
-        parameters[self._free] = x
+        if self._all_free:
+            parameters = np.array(x, dtype=float)
+        else:
+            parameters = self._start.copy()
+            parameters[self._free] = x
         for transform, indices in self._transforms:
             parameters[indices] = transform.f(parameters[indices])
         return parameters
@@ -295,11 +299,13 @@ class LeanObjective:
         return self.evaluate_parameters(self.parameters(x))
 
     def _to_optimizer_gradient(self, parameters: np.ndarray, gradient: np.ndarray) -> np.ndarray:
-        """d/dx of a [P] gradient with respect to the parameters, through the transforms (``gradfactor``)."""
-        gradient = gradient.copy()
+        """d/dx of a [P] gradient with respect to the parameters, through the transforms (``gradfactor``).
+
+        ``gradient`` is overwritten: pass a new array.
+        """
         for transform, indices in self._transforms:
             gradient[indices] = transform.gradfactor(parameters[indices], gradient[indices])
-        return gradient[self._free]
+        return gradient if self._all_free else gradient[self._free]
 
     def __call__(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         """``(-bound, -d bound / dx)`` at x [P_free], as GPy's ``_objective_grads`` returns them.
