@@ -225,10 +225,10 @@ class LazyOSGPR:
     # ------------------------------------------------------------------ preparing and optimising
 
     def bound_inducing_inputs(self, low: np.ndarray, high: np.ndarray) -> None:
-        """Clip the inducing inputs into the box [low, high] [d] and bound them there (in place).
+        """Clip the inducing inputs into the box from ``low`` to ``high`` (each of d entries), bound them there.
 
         As :func:`solar_gp.gp.training.bound_inducing_inputs` does to a GPy model: each column of Z
-        gets paramz's logistic transform onto ``[low_j, high_j]``.
+        gets paramz's logistic transform onto ``[low_j, high_j]``. In place.
         """
         if self.is_built:
             bound_inducing_inputs(self._model, low, high)
