@@ -433,7 +433,9 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
     state = None
     if model._state is not None:
         state = {
-            field.name: _encode_value(_built(getattr(model._state, field.name)), writer, f"state.{field.name}")
+            field.name: _encode_value(
+                _built(getattr(model._state, field.name)), writer, f"state.{field.name}"
+            )
             for field in dataclasses.fields(_State)
         }
     return {"settings": settings, "state": state}

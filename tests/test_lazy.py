@@ -72,8 +72,13 @@ SETTINGS = {
         num_inducing=6, w_gen=0.8, max_iters=8, new_model_seeding="posterior", inducing_region=True, seed=1
     ),
     "hyperparameters_refresh": dict(
-        num_inducing=5, w_gen=0.7, max_iters=8, new_model_seeding="hyperparameters", inducing_refresh=0.4,
-        base_inducing=8, seed=2,
+        num_inducing=5,
+        w_gen=0.7,
+        max_iters=8,
+        new_model_seeding="hyperparameters",
+        inducing_refresh=0.4,
+        base_inducing=8,
+        seed=2,
     ),
 }
 
@@ -87,7 +92,9 @@ def test_solar_run_equals_the_path_that_builds_every_model(name, built_path):
     built = run(SETTINGS[name], batches)
     assert lazy.num_models > 1
     snapshot_queries = queries[::5]
-    for got, expected in zip(lazy.snapshot().predict(snapshot_queries), built.snapshot().predict(snapshot_queries)):
+    for got, expected in zip(
+        lazy.snapshot().predict(snapshot_queries), built.snapshot().predict(snapshot_queries)
+    ):
         np.testing.assert_allclose(got, expected, rtol=TOLERANCE, atol=TOLERANCE)
     assert_same_models(lazy, built, queries)
 
@@ -103,8 +110,10 @@ def test_updated_models_are_built_only_when_asked_for_and_building_changes_nothi
     assert all(isinstance(m, OSGPR) for m in models) and all(m.is_built for m in solar._state.local)
     assert solar.local_models[0] is models[0]  # built once
     after = solar.predict(queries), solar.snapshot().predict(queries), solar.W.copy()
-    for x, y in zip(np.concatenate([np.concatenate(before[0]), np.concatenate(before[1])]).ravel(),
-                    np.concatenate([np.concatenate(after[0]), np.concatenate(after[1])]).ravel()):
+    for x, y in zip(
+        np.concatenate([np.concatenate(before[0]), np.concatenate(before[1])]).ravel(),
+        np.concatenate([np.concatenate(after[0]), np.concatenate(after[1])]).ravel(),
+    ):
         assert x == y
     np.testing.assert_array_equal(before[2], after[2])
 
@@ -159,7 +168,9 @@ def test_update_and_train_equal_osgpr_update_and_train(bounded, fixed_variance):
         np.testing.assert_allclose(got, want, rtol=TOLERANCE, atol=TOLERANCE)
     prior, expected_prior = lazy.streaming_prior(), expected.streaming_prior()
     for name in ("Z", "Kaa", "Delta", "eta"):
-        np.testing.assert_allclose(getattr(prior, name), getattr(expected_prior, name), rtol=TOLERANCE, atol=TOLERANCE)
+        np.testing.assert_allclose(
+            getattr(prior, name), getattr(expected_prior, name), rtol=TOLERANCE, atol=TOLERANCE
+        )
     model = lazy.model
     np.testing.assert_allclose(model.param_array, expected.param_array, rtol=TOLERANCE, atol=TOLERANCE)
     assert constraints_of(model) == constraints_of(expected)

@@ -120,10 +120,12 @@ class LazyOSGPR:
 
     @property
     def Z(self) -> np.ndarray:
-        """[M, d] the inducing inputs."""
+        """[M, d] the inducing inputs (a read-only view of the parameters until built)."""
         if self.is_built:
             return self._model.Z.values
-        return self._arrays.parameters[self._arrays.layout.Z].reshape(self._arrays.layout.Z_shape)
+        Z = self._arrays.parameters[self._arrays.layout.Z].reshape(self._arrays.layout.Z_shape)
+        Z.flags.writeable = False
+        return Z
 
     @property
     def input_dim(self) -> int:
@@ -207,7 +209,9 @@ class LazyOSGPR:
             model = self._model
             if lean_path_unsupported(model) is not None:
                 return LazyOSGPR(
-                    OSGPR(X, Y, model.kern.copy(), Z, prior=prior, likelihood=model.likelihood.copy(), name=name)
+                    OSGPR(
+                        X, Y, model.kern.copy(), Z, prior=prior, likelihood=model.likelihood.copy(), name=name
+                    )
                 )
             kernel, likelihood = model.kern.copy(), model.likelihood.copy()  # kept unmodified from here
             values = model.param_array[model.Z.size :]
@@ -218,14 +222,14 @@ class LazyOSGPR:
         layout = ParameterLayout(Z.shape, values.size - 2)
         arrays = _Arrays(X, Y, np.concatenate([Z.ravel(), values]), layout, prior, kernel, likelihood, name)
         successor = LazyOSGPR._deferred(arrays)
-        if not lean_path_enabled():
-            successor.model  # GPy's path throughout: built now, as OSGPR.update builds it
+        if not lean_path_enabled():  # GPy's path throughout: built now, as OSGPR.update builds it
+            return LazyOSGPR(successor.model)
         return successor
 
     # ------------------------------------------------------------------ preparing and optimising
 
     def bound_inducing_inputs(self, low: np.ndarray, high: np.ndarray) -> None:
-        """Clip the inducing inputs into the box from ``low`` to ``high`` (each of d entries), bound them there.
+        """Clip the inducing inputs into the box from ``low`` to ``high`` ([d] each) and bound them there.
 
         As :func:`solar_gp.gp.training.bound_inducing_inputs` does to a GPy model: each column of Z
         gets paramz's logistic transform onto ``[low_j, high_j]``. In place.

@@ -182,7 +182,7 @@ class ParameterLayout(NamedTuple):
 
 
 Constraints = tuple[tuple[object, np.ndarray], ...]
-"""paramz's constraints of a parameter vector: ``(transform, indices [P_t])`` pairs, ``__fixed__`` included."""
+"""paramz's constraints of a parameter vector: ``(transform, indices [P_t])``, ``__fixed__`` included."""
 
 
 class LeanObjective:
@@ -235,7 +235,7 @@ class LeanObjective:
 
     @classmethod
     def of_model(cls, model) -> LeanObjective:
-        """The objective of an OSGPR for which :func:`lean_path_unsupported` is None (read once, never written)."""
+        """The objective of an OSGPR for which :func:`lean_path_unsupported` is None (read, not written)."""
         reason = lean_path_unsupported(model)
         if reason is not None:
             raise ValueError(f"the lean path cannot optimise this model: {reason}")
