@@ -237,3 +237,28 @@ def test_bad_batches_are_rejected_as_osgpr_rejects_them():
         first.update(np.full((2, 2), np.nan), Y[:2])
     with pytest.raises(ValueError, match="Xnew must have 2 column"):
         first.update(X[:3], Y[:3]).predict(np.zeros((1, 3)))
+
+
+@pytest.mark.parametrize("fixed_variance", [False, True], ids=["free_variance", "fixed_variance"])
+def test_a_held_training_equals_the_gpy_model_trained_with_its_hyperparameters_fixed(fixed_variance):
+    X, Y = sine_data(25, d=2, r=2, seed=6)
+    kernel = GPy.kern.RBF(2, ARD=True, lengthscale=[0.9, 1.2])
+    if fixed_variance:
+        kernel.variance.fix(1.3)
+    first = OSGPR(X, Y, kernel, X[:6] + 0.01, likelihood=GPy.likelihoods.Gaussian(variance=1e-12))
+    X2, Y2 = sine_data(12, d=2, r=2, seed=7, low=-1.0, high=4.0)
+    deferred = LazyOSGPR(first).update(X2, Y2)
+    built = LazyOSGPR(first.update(X2, Y2))
+    assert not deferred.is_built and built.is_built
+    for model in (deferred, built):
+        model.train(8, hold=True)
+    got, expected = deferred.model, built.model
+    hyperparameters = slice(first.Z.size, None)
+    np.testing.assert_array_equal(expected.param_array[hyperparameters], first.param_array[hyperparameters])
+    assert expected.likelihood.variance.item() == 1e-12  # held, so not floored
+    assert not np.array_equal(expected.Z.values, first.Z.values)
+    np.testing.assert_allclose(got.param_array, expected.param_array, rtol=TOLERANCE, atol=TOLERANCE)
+    assert constraints_of(got) == constraints_of(expected) == constraints_of(first.update(X2, Y2))
+    for model in (deferred, built):  # freed again: the next training learns them
+        model.train(3)
+    np.testing.assert_allclose(deferred.model.param_array, built.model.param_array, rtol=TOLERANCE)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from paramz.transformations import Logistic
+from paramz.transformations import __fixed__ as FIXED
 
 from ..validation import as_matrix
 from .lean import (
@@ -242,27 +243,54 @@ class LazyOSGPR:
         a.Z_bounds = (np.array(low, dtype=float), np.array(high, dtype=float))
         a.evaluation = None
 
-    def train(self, max_iters: int) -> None:
+    def train(self, max_iters: int, *, hold: bool = False) -> None:
         """Optimise the model (at most ``max_iters`` iterations; none at 0) with its noise floored.
 
         As :func:`solar_gp.gp.training.train` does to the GPy model: the same floor, bound, transforms
         and L-BFGS-B call, so the same optimum. If the bound cannot be evaluated the exception
         propagates (as the GPy model's constructor raises it) and the model keeps its parameters.
+
+        :param hold: keep the kernel's and the noise's parameters as they are, optimising the inducing
+            inputs only: each of them without a fixed entry is fixed while the model trains and freed
+            after (one a caller fixed stays so; a noise variance held or fixed is not floored).
         """
         if self.is_built:
-            train(self._model, max_iters)
+            model = self._model
+            held = [
+                parameter
+                for part in (model.kern, model.likelihood)
+                for parameter in (part.flattened_parameters if hold else ())
+                if not parameter._has_fixes()
+            ]
+            for parameter in held:
+                parameter.fix(warning=False)
+            try:
+                train(model, max_iters)
+            finally:
+                for parameter in held:
+                    parameter.unfix()
             return
         a = self._arrays
         noise = a.layout.noise
         parameters = a.parameters.copy()
-        parameters[noise] = floored_noise_variance(parameters[noise])
         likelihood = a.likelihood
-        if not is_noise_floored(likelihood):
-            likelihood = likelihood.copy()
-            likelihood[:] = parameters[noise : noise + 1]
-            floor_noise(likelihood)
-            parameters[noise] = likelihood.variance.item()
-        objective = self._objective(parameters, likelihood)
+        extra = ()
+        if hold:
+            layout, fixed = a.layout, self._fixed_indices()
+            leaves = [
+                np.array([layout.variance]),
+                np.arange(layout.size)[layout.lengthscale],
+                np.array([noise]),
+            ]
+            extra = tuple((FIXED, leaf) for leaf in leaves if not np.isin(leaf, fixed).any())
+        if not any(noise in indices for _, indices in extra) and noise not in self._fixed_indices():
+            parameters[noise] = floored_noise_variance(parameters[noise])
+            if not is_noise_floored(likelihood):
+                likelihood = likelihood.copy()
+                likelihood[:] = parameters[noise : noise + 1]
+                floor_noise(likelihood)
+                parameters[noise] = likelihood.variance.item()
+        objective = self._objective(parameters, likelihood, extra)
         if max_iters > 0 and objective.num_free > 0:
             with single_threaded_blas():
                 evaluation = minimize(objective, objective.start, max_iters).evaluation
@@ -270,8 +298,24 @@ class LazyOSGPR:
             evaluation = objective.evaluate_parameters(parameters)
         a.parameters, a.likelihood, a.evaluation = evaluation.parameters, likelihood, evaluation
 
-    def _objective(self, parameters: np.ndarray | None = None, likelihood=None) -> LeanObjective:
-        """The bound as a function of the optimiser's point, from ``parameters`` (the current ones)."""
+    def _fixed_indices(self) -> np.ndarray:
+        """The entries of the parameters fixed by the kernel's and the likelihood's own constraints."""
+        a = self._arrays
+        fixed = [
+            indices + offset
+            for part, offset in ((a.kernel, a.layout.variance), (a.likelihood, a.layout.noise))
+            for transform, indices in part.constraints.items()
+            if transform is FIXED
+        ]
+        return np.concatenate(fixed) if fixed else np.zeros(0, dtype=int)
+
+    def _objective(
+        self, parameters: np.ndarray | None = None, likelihood=None, extra: Constraints = ()
+    ) -> LeanObjective:
+        """The bound as a function of the optimiser's point, from ``parameters`` (the current ones).
+
+        :param extra: constraints added to the model's for this objective (a hold's ``__fixed__``).
+        """
         a = self._arrays
         return LeanObjective(
             a.X,
@@ -279,7 +323,7 @@ class LazyOSGPR:
             a.prior,
             a.parameters if parameters is None else parameters,
             a.layout,
-            self._constraints(a.likelihood if likelihood is None else likelihood),
+            self._constraints(a.likelihood if likelihood is None else likelihood) + tuple(extra),
             allowed_failures=OSGPR._allowed_failures,
         )
 

@@ -24,9 +24,11 @@ def floor_noise(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR
     """Constrain the likelihood's variance to [floor, NOISE_CEILING] (in place), raising it to the floor.
 
     A likelihood already so constrained (a copy of a floored one, as every streaming update makes) is
-    left alone: re-constraining costs two evaluations of the model's bound.
+    left alone: re-constraining costs two evaluations of the model's bound. So is a fixed variance.
     """
     variance = likelihood.variance
+    if variance.is_fixed:
+        return
     if variance.item() < floor:
         likelihood.variance = floored_noise_variance(variance.item(), floor)
     if not is_noise_floored(likelihood, floor):
