@@ -157,6 +157,7 @@ def test_update_and_train_equal_osgpr_update_and_train(bounded, fixed_variance):
     expected = first.update(X2, Y2, Z=Z2)
     lazy = LazyOSGPR(first).update(X2, Y2, Z=Z2)
     assert not lazy.is_built
+    assert lazy.num_hyperparameters == LazyOSGPR(expected).num_hyperparameters == 4
     if bounded:
         low, high = np.array([-1.0, -2.0]), np.array([2.5, 2.0])
         bound_inducing_inputs(expected, low, high)

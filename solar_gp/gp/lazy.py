@@ -139,6 +139,13 @@ class LazyOSGPR:
         return self._model.output_dim if self.is_built else self._arrays.Y.shape[1]
 
     @property
+    def num_hyperparameters(self) -> int:
+        """The kernel's and the likelihood's parameters together (``kern.size + likelihood.size``)."""
+        if self.is_built:
+            return self._model.kern.size + self._model.likelihood.size
+        return self._arrays.layout.size - self._arrays.layout.Z.stop
+
+    @property
     def noise_variance(self) -> float:
         """The Gaussian noise variance."""
         if self.is_built:
