@@ -40,10 +40,19 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 2
-READABLE_VERSIONS = {"OSGPR": (1, 2), "SolarGP": (1, 2), "PredictorSnapshot": (2,)}
+FORMAT_VERSION = 3
+READABLE_VERSIONS = {"OSGPR": (1, 2, 3), "SolarGP": (1, 2, 3), "PredictorSnapshot": (2, 3)}
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
-(its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not."""
+(its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
+Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`)."""
+
+SOLAR_BEFORE_VERSION_3 = {
+    "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
+    "state": {"num_unassigned": 0},
+}
+"""What a SolarGP saved before format version 3 did without the settings and state field that version
+added: a new model for any pair, its hyperparameters learned at once, the fallback at ``d_gen``, and
+every pair in a local model."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -453,12 +462,16 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
+    state = meta.get("state")
+    if reader.metadata["format_version"] < 3:
+        settings = _as_json_values(SOLAR_BEFORE_VERSION_3["settings"]) | settings
+        if isinstance(state, dict):
+            state = _as_json_values(SOLAR_BEFORE_VERSION_3["state"]) | state
     expected = _settings_of(SolarGP)
     unknown = sorted(set(settings) - set(expected))
     if unknown:
         raise ValueError(f"unknown setting(s) {unknown}; SolarGP takes {expected}")
     model = SolarGP(**{name: _decode_value(value, reader) for name, value in settings.items()})
-    state = meta.get("state")
     if state is None:
         return model
     names = [field.name for field in dataclasses.fields(_State)]
@@ -469,6 +482,11 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     fields["base"], fields["local"] = _lazy(fields["base"]), _lazy(fields["local"])
     model._state = _State(**fields)
     return model
+
+
+def _as_json_values(values: dict) -> dict:
+    """Plain values as :func:`_encode_value` tags them."""
+    return {name: {"type": "json", "value": value} for name, value in values.items()}
 
 
 def _lazy(value):

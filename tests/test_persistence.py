@@ -222,6 +222,46 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_3(metadata, arrays):
+    """A version-3 SolarGP file's metadata as version 2 wrote it: without what version 3 added."""
+    metadata["format_version"] = 2
+    body = metadata["SolarGP"]
+    for name in persistence.SOLAR_BEFORE_VERSION_3["settings"]:
+        del body["settings"][name]
+    if body["state"] is not None:
+        for name in persistence.SOLAR_BEFORE_VERSION_3["state"]:
+            del body["state"][name]
+
+
+def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_path):
+    before = SolarGP(8, 0.7, new_model_hyperparameters="learned", min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 12))
+    buffer = io.BytesIO()
+    before.save(buffer)
+    old = tmp_path / "solar_v2.npz"
+    old.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_3))
+    loaded = SolarGP.load(old)
+    assert (loaded.new_model_hyperparameters, loaded.min_new_pairs, loaded.fallback_distance) == (
+        "learned",
+        1,
+        1.0,
+    )
+    assert loaded.num_unassigned == 0
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(before, loaded, X)
+    batch = pairs(rng, 12)
+    before.update(*batch)
+    loaded.update(*batch)
+    assert_same_prediction(before, loaded, X)
+    untrained = tmp_path / "untrained_v2.npz"
+    buffer = io.BytesIO()
+    SolarGP(8).save(buffer)
+    untrained.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_3))
+    assert SolarGP.load(untrained).min_new_pairs == 1
+
+
 def resealed(data: bytes, change) -> bytes:
     """``rewritten``, with the metadata's checksums recomputed: an edit that passes the container's checks."""
 
@@ -334,7 +374,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 2",
+        "format version 99; this package .* reads versions 1 to 3",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (
