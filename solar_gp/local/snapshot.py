@@ -21,7 +21,7 @@ import GPy
 import numpy as np
 
 from solar_gp.gp.lazy import LazyOSGPR
-from solar_gp.gp.rbf import RBFParameters
+from solar_gp.gp.rbf import RBFParameters, is_plain_rbf
 from solar_gp.local.mixture import VARIANCE_FLOOR, _check_log_proximity, _moments, _weights, check_rule
 from solar_gp.local.partition import _check_metric
 from solar_gp.validation import as_matrix
@@ -494,14 +494,8 @@ def _scaled_kernel(kern, factor):
 
 
 def _is_plain_rbf(kern, input_dim):
-    """Whether ``kern`` is RBFParameters or exactly ``GPy.kern.RBF`` acting on all ``input_dim`` inputs."""
-    if isinstance(kern, RBFParameters):
-        return True
-    return (
-        type(kern) is GPy.kern.RBF
-        and kern.input_dim == input_dim
-        and np.array_equal(kern.active_dims, np.arange(input_dim))
-    )
+    """Whether ``kern`` is RBFParameters or a plain ``GPy.kern.RBF`` on all ``input_dim`` inputs."""
+    return isinstance(kern, RBFParameters) or is_plain_rbf(kern, input_dim)
 
 
 def _pad(arrays, trailing):
