@@ -3,6 +3,7 @@ parallel teleoperation loop end to end."""
 
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from solar_gp.robots import PlanarArm
 from solar_gp.robots.trajectories import circle
 from solar_gp.teleop import Trainer, TrainerError, UpdateBudget, run_parallel_teleop, teleoperate
 from solar_gp.teleop.loop import prepare_run
+from solar_gp.teleop.runtime import DEFAULT_MIN_BATCH
 
 RUN_OPTIONS = {
     "q0": np.array([0.3, 0.9, 0.9]),
@@ -93,6 +95,20 @@ def test_a_failed_update_keeps_its_pairs_for_the_next():
     assert [r.num_pairs for r in trainer.reports[1:]] == [5] and not trainer.reports[1].failed
     assert trainer.model.learned == 5 and trainer.unlearned[0].shape == (0, 2)
     assert trainer.snapshot().value == 5.0
+
+
+def test_by_default_an_update_waits_for_fifty_pairs():
+    assert DEFAULT_MIN_BATCH == 50
+    with Trainer(CountingModel(), start_method="fork") as trainer:
+        assert trainer.min_batch == DEFAULT_MIN_BATCH
+        trainer.submit(np.zeros((49, 2)), np.zeros((49, 1)))
+        time.sleep(0.5)  # time enough for an update the trainer should not make
+        trainer.snapshot()
+        assert trainer.reports == []
+        trainer.submit(np.zeros((1, 2)), np.zeros((1, 1)))
+        while not trainer.reports:
+            trainer.snapshot()
+    assert [r.num_pairs for r in trainer.reports] == [50]
 
 
 def test_pairs_a_failed_last_update_could_not_learn_come_back():

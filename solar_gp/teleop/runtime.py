@@ -36,6 +36,10 @@ __all__ = ["Trainer", "run_parallel_teleop"]
 
 logger = logging.getLogger(__name__)
 
+DEFAULT_MIN_BATCH = 50
+"""The fewest pairs an update learns, by default: updates of 10 pairs learned from a lagging predictor
+diverged in 18 of 32 runs of the lag table, updates of 50 in none of 48 (docs/runtime.md)."""
+
 
 class Trainer:
     """A child process that trains one initialised streaming regressor on pairs sent to it.
@@ -43,7 +47,7 @@ class Trainer:
     Use it as a context manager; leaving the block normally closes it (``close``), leaving on an
     exception stops the process at once (``terminate``)::
 
-        with Trainer(model, min_batch=10) as trainer:
+        with Trainer(model) as trainer:
             trainer.submit(X, Y)            # never blocks
             predictor = trainer.snapshot()  # the newest snapshot received; never blocks
         model = trainer.model               # the trained model, back from the process
@@ -59,7 +63,7 @@ class Trainer:
     :param model: an initialised streaming regressor (``update``, ``predict``, ``is_initialized``,
         ``num_models``, ``input_dim``, ``output_dim``: a :class:`~solar_gp.local.solar.SolarGP` or a
         baseline); it is copied into the process, so train it only there.
-    :param min_batch: the fewest pairs an update learns.
+    :param min_batch: the fewest pairs an update learns (:data:`DEFAULT_MIN_BATCH`).
     :param budget: what one update may cost (pairs, duration): see
         :class:`~solar_gp.teleop.trainers.UpdateBudget`. None: every pair that has arrived, the
         model's iterations.
@@ -74,7 +78,7 @@ class Trainer:
         self,
         model,
         *,
-        min_batch: int = 10,
+        min_batch: int = DEFAULT_MIN_BATCH,
         budget: UpdateBudget | None = None,
         slowdown: float = 1.0,
         start_method: str | None = None,
@@ -364,7 +368,7 @@ def run_parallel_teleop(
     rate_hz: float = 50.0,
     num_init: int = 25,
     init_jitter_degrees: float = 3.0,
-    min_batch: int = 10,
+    min_batch: int = DEFAULT_MIN_BATCH,
     budget: UpdateBudget | None = None,
     num_train_passes: int = 3,
     frozen_pass: bool = True,
@@ -387,7 +391,8 @@ def run_parallel_teleop(
     initialised model continues learning, without initial pairs); the others:
 
     :param rate_hz: command rate [Hz].
-    :param min_batch: the fewest pairs one update learns.
+    :param min_batch: the fewest pairs one update learns (:data:`DEFAULT_MIN_BATCH`: 1 s of commands at
+        50 Hz).
     :param budget: what one update may cost; see :class:`~solar_gp.teleop.trainers.UpdateBudget`.
     :param max_restarts: how many times a trainer that dies is restarted from its last good model
         (each fault is recorded in the result); one more fault raises its ``TrainerError``.
