@@ -109,6 +109,9 @@ def test_sensitivity_draws_both_panels_with_the_mean_and_spread(tmp_path, figure
     mean_line = inducing.get_lines()[1]
     np.testing.assert_allclose(mean_line.get_xdata(), [10, 25, 40])
     np.testing.assert_allclose(mean_line.get_ydata(), [2.7, 1.2, 2.7])  # mm, over w_gen and seeds
+    # the bars: each seed's mean over w_gen (1.15 and 1.25 mm at M = 25) spread over the two seeds
+    bars = inducing.containers[0].lines[2][0].get_segments()
+    np.testing.assert_allclose([segment[1, 1] - segment[0, 1] for segment in bars], [0.1, 0.1, 0.1])
     legend = [text.get_text() for text in inducing.get_legend().get_texts()]
     assert "lowest mean: 25" in legend and "lowest mean: 0.8" in [
         text.get_text() for text in w_gen.get_legend().get_texts()

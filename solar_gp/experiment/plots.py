@@ -174,7 +174,10 @@ def plot_error_timeline(records: list[RunRecord], rate_hz: float | None, path: s
 
 def plot_sensitivity(records: list[RunRecord], path: str | Path, *, metric: str = "training_rmse") -> Path:
     """Fig. 6: (a) inducing inputs per model and (b) w_gen against the mean RMSE of the runs that had
-    them, with the spread over their repeats (one standard deviation) and every run as a dot.
+    them, every run as a dot.
+
+    Each repeat (seed) gives one mean per value, over the other setting; the curve is the mean of
+    those over the repeats and its bars their spread (one standard deviation over the repeats).
 
     :param records: SOLAR-GP runs of a sweep over ``num_inducing`` and ``w_gen`` (a grid's records).
     :param path: where to write the PNG.
@@ -191,23 +194,36 @@ def plot_sensitivity(records: list[RunRecord], path: str | Path, *, metric: str 
             raise ValueError(
                 f"record {record.relative_path}: its model sets no {missing} (a sensitivity sweep does)"
             )
-        rows.append((params["num_inducing"], params["w_gen"], value * 1000.0))
+        rows.append((params["num_inducing"], params["w_gen"], record.seed, value * 1000.0))
     data = np.array(rows, dtype=float)
+    seeds = np.unique(data[:, 2])
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for axis, column, name in zip(axes, (0, 1), ("(a) inducing inputs per local model", "(b) w_gen")):
         values = np.unique(data[:, column])
-        groups = [data[data[:, column] == v, 2] for v in values]
-        means = np.array([g.mean() for g in groups])
-        spread = np.array([g.std() for g in groups])
-        axis.plot(data[:, column], data[:, 2], ".", color="0.6", markersize=4, label="one run")
-        axis.errorbar(values, means, yerr=spread, fmt="o-", color="tab:blue", capsize=3, label="mean (1 std)")
+        by_repeat = np.array(
+            [
+                [np.mean(data[(data[:, column] == v) & (data[:, 2] == seed), 3]) for seed in seeds]
+                for v in values
+            ]
+        )  # [values, repeats]: each repeat's mean over the other setting
+        means, spread = np.nanmean(by_repeat, axis=1), np.nanstd(by_repeat, axis=1)
+        axis.plot(data[:, column], data[:, 3], ".", color="0.6", markersize=4, label="one run")
+        axis.errorbar(
+            values,
+            means,
+            yerr=spread,
+            fmt="o-",
+            color="tab:blue",
+            capsize=3,
+            label="mean (1 std over repeats)",
+        )
         best = values[np.argmin(means)]
         axis.axvline(best, color="tab:red", linewidth=0.8, linestyle=":", label=f"lowest mean: {best:g}")
-        if _spans_decades(data[:, 2]):
+        if _spans_decades(data[:, 3]):
             axis.set_yscale("log")
         axis.set_xlabel(name)
         axis.set_ylabel(f"{METRIC_NAMES.get(metric, metric.replace('_', ' '))} [mm]")
-        axis.set_title("mean over the other setting and the repeats", fontsize=9)
+        axis.set_title(f"mean over the other setting; {seeds.size} repeat(s)", fontsize=9)
         axis.legend(fontsize=7)
     return _save(fig, path)
 
