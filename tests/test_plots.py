@@ -1,5 +1,6 @@
 """solar_gp.experiment.plots: every figure is written, with the axes, legends and scales a reader expects."""
 
+import warnings
 from dataclasses import replace
 
 import matplotlib.pyplot as plt
@@ -116,6 +117,17 @@ def test_sensitivity_draws_both_panels_with_the_mean_and_spread(tmp_path, figure
     assert "lowest mean: 25" in legend and "lowest mean: 0.8" in [
         text.get_text() for text in w_gen.get_legend().get_texts()
     ]
+
+
+def test_sensitivity_of_an_unfinished_sweep_averages_what_each_repeat_has(tmp_path, figures):
+    records = [
+        r for r in synthetic_sweep() if not (r.seed == 1 and r.model_config.params["num_inducing"] == 40)
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plots.plot_sensitivity(records, tmp_path / "sensitivity.png")
+    mean_line = figures[0].axes[0].get_lines()[1]
+    np.testing.assert_allclose(mean_line.get_ydata(), [2.7, 1.2, 2.65])  # M = 40: seed 0 alone
 
 
 def test_sensitivity_refuses_runs_without_the_swept_settings(tmp_path):

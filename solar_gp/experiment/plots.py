@@ -202,10 +202,10 @@ def plot_sensitivity(records: list[RunRecord], path: str | Path, *, metric: str 
         values = np.unique(data[:, column])
         by_repeat = np.array(
             [
-                [np.mean(data[(data[:, column] == v) & (data[:, 2] == seed), 3]) for seed in seeds]
+                [_mean_or_nan(data[(data[:, column] == v) & (data[:, 2] == seed), 3]) for seed in seeds]
                 for v in values
             ]
-        )  # [values, repeats]: each repeat's mean over the other setting
+        )  # [values, repeats]: each repeat's mean over the other setting (NaN where a repeat has none)
         means, spread = np.nanmean(by_repeat, axis=1), np.nanstd(by_repeat, axis=1)
         axis.plot(data[:, column], data[:, 3], ".", color="0.6", markersize=4, label="one run")
         axis.errorbar(
@@ -226,6 +226,11 @@ def plot_sensitivity(records: list[RunRecord], path: str | Path, *, metric: str 
         axis.set_title(f"mean over the other setting; {seeds.size} repeat(s)", fontsize=9)
         axis.legend(fontsize=7)
     return _save(fig, path)
+
+
+def _mean_or_nan(values: np.ndarray) -> float:
+    """The mean of ``values``, NaN for none."""
+    return float(values.mean()) if values.size else float("nan")
 
 
 def plot_setpoint_convergence(records: list[RunRecord], path: str | Path) -> Path:
