@@ -1,5 +1,7 @@
 """solar_gp.gp.lean: the lean path's bound and gradients equal GPy's path, its optimum, its fallback."""
 
+import warnings
+
 import GPy
 import numpy as np
 import pytest
@@ -185,6 +187,18 @@ def test_failed_evaluations_are_infinite_then_raise_as_in_gpy():
             objective(bad)
         with pytest.raises(np.linalg.LinAlgError):
             objective(bad)
+
+
+def test_a_trial_point_far_out_prints_no_floating_point_warning():
+    X, Y = sine_data(20, d=1, seed=7)
+    model = OSGPR(X, Y, GPy.kern.RBF(1), X[:4].copy())
+    objective = LeanObjective.of_model(model)
+    far = model.optimizer_array.copy()
+    far[model.Z.size + 1] = -740.0  # the lengthscale in the optimiser's space: about 1e-322
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value, gradient = objective(far)
+    assert not np.isfinite(value) and gradient.shape == far.shape  # left to L-BFGS-B, as GPy leaves it
 
 
 def test_lean_optimiser_is_a_gpy_optimiser():

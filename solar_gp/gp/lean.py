@@ -312,10 +312,13 @@ class LeanObjective:
 
         A failed evaluation (a matrix not positive definite, ...) returns an infinite objective and the
         last good gradient, clipped, up to the allowed number of failures in a row, as GPy does.
+        Floating-point warnings of a trial point (a line search's step to a lengthscale of zero, say)
+        are not printed: what they lead to is handled here or by the optimiser.
         """
         self.num_evaluations += 1
         try:
-            evaluation = self.evaluate(x)
+            with np.errstate(all="ignore"):
+                evaluation = self.evaluate(x)
         except _FAILURES:
             if self._failures >= self._allowed_failures:
                 raise
