@@ -229,7 +229,8 @@ def session_processes(session: int) -> list[int]:
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the process table in /proc")
 def test_a_killed_sweep_leaves_no_worker_behind_and_resumes(tmp_path):
-    case = tiny_case(seeds=(0, 1, 2, 3))
+    seeds = tuple(range(12))  # enough runs that the sweep is still running when it is killed
+    case = tiny_case(seeds=seeds)
     config = tmp_path / "tiny.yaml"
     config.write_text(yaml.safe_dump(json.loads(json.dumps(to_mapping(case)))))
     store = tmp_path / "store"
@@ -259,9 +260,9 @@ def test_a_killed_sweep_leaves_no_worker_behind_and_resumes(tmp_path):
         for pid in session_processes(child.pid):
             os.kill(pid, signal.SIGKILL)
         child.stderr.close()
-    assert len(stored) < 4, "the sweep was killed before it finished"
+    assert len(stored) < len(seeds), "the sweep was killed before it finished"
     resumed = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=240)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"4 runs in {store}" in resumed.stdout
-    assert len(list(store.glob("*/*.json"))) == 4
+    assert f"{len(seeds)} runs in {store}" in resumed.stdout
+    assert len(list(store.glob("*/*.json"))) == len(seeds)
     assert all(path.stat().st_mtime_ns == mtime for path, mtime in stored.items()), "stored runs are kept"
