@@ -4,17 +4,17 @@
     python scripts/bench_update_against.py ../solar_gp_2c853c2 [--configs configs/table1/*.yaml]
         [--seed 0] [--repeats 2]
 
-Each Table I case runs once, sequentially, in this tree; the pairs it initialises on and the batches it
-updates with are recorded. Each checkout then replays them open-loop in its own process (its own
-``solar_gp`` first on the path): a SolarGP of the case's inducing count, w_gen, weighting and
-iterations (this tree's defaults where the case sets none), initialised on the recorded pairs and
-updated with every recorded batch, the CPU time of each update taken (``time.thread_time``, garbage
-collection off). The other checkout runs the algorithm as it had it; this tree runs it with the
-settings that reproduce that algorithm (``SAME_ALGORITHM``: a new model seeded from the base
-posterior, its hyperparameters learned at once, opened for any pair, no output scaling, no fallback
-expert). The checkouts alternate, ``--repeats`` times each, and each update's time is the least over
-the repeats. Prints, per case, the updates, the local models at the end of each checkout's replay and
-the median update of each and their ratio. See docs/training.md.
+Each Table I case runs once in this tree, as its config runs it (sequentially, a frozen pass last); the
+pairs it initialises on and the batches it updates with are recorded. Each checkout then replays them
+open-loop in its own process (its own ``solar_gp`` first on the path): a SolarGP of the case's inducing
+count, w_gen, weighting and iterations (this tree's defaults where the case sets none), initialised on
+the recorded pairs and updated with every recorded batch, the CPU time of each update taken
+(``time.thread_time``, garbage collection off). The other checkout runs the algorithm as it had it; this
+tree runs it with the settings that reproduce that algorithm (``SAME_ALGORITHM``: a new model seeded
+from the base posterior, its hyperparameters learned at once, opened for any pair, no output scaling, no
+fallback expert). The checkouts alternate, ``--repeats`` times each, and each update's time is the least
+over the repeats. Prints, per case, the updates, the local models at the end of each checkout's replay
+and the median update of each and their ratio. See docs/training.md.
 """
 
 from __future__ import annotations
@@ -49,8 +49,7 @@ def record_batches(config: Path, seed: int, out: Path) -> dict:
     """Run ``config`` sequentially here, write its initial pairs and update batches to ``out`` (.npz)."""
     from solar_gp import SolarGP
     from solar_gp.experiment.config import load_config
-    from solar_gp.experiment.runner import TeleopConfig, build_robot, build_waypoints
-    from solar_gp.teleop import run_teleop
+    from solar_gp.experiment.runner import TeleopConfig, run_case
 
     case = load_config(TeleopConfig, config)
     calls = []
@@ -64,21 +63,7 @@ def record_batches(config: Path, seed: int, out: Path) -> dict:
             calls.append((np.array(X), np.array(Y)))
             super().update(X, Y)
 
-    robot = build_robot(case.robot)
-    q0 = np.asarray(case.q0, dtype=float)
-    loop = case.loop
-    run_teleop(
-        Recording(**{"seed": seed, **case.model.params}),
-        robot,
-        build_waypoints(case.trajectory, robot.fk(q0[np.newaxis, :])[0]),
-        q0=q0,
-        rng=seed,
-        num_init=loop.num_init,
-        init_jitter_degrees=loop.init_jitter_degrees,
-        train_every=loop.train_every,
-        num_train_passes=loop.num_train_passes,
-        frozen_pass=False,
-    )
+    run_case(case, seed, regressor=Recording(**{"seed": seed, **case.model.params}))
     np.savez(
         out,
         **{f"X{i}": X for i, (X, _) in enumerate(calls)},
