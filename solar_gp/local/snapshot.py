@@ -151,19 +151,21 @@ class PredictorSnapshot:
             "_top_k": top_k,
             "_fallback_log_proximity": fallback_log_proximity,
         }
-        if isinstance(kernels, RBFKernels):
-            state["_kern_variance"], state["_lengthscale"] = kernels.checked(num_models, input_dim)
-        else:
+        if not isinstance(kernels, RBFKernels):
             kernels = list(kernels)
             if len(kernels) != num_models:
                 raise ValueError(f"got {len(kernels)} kernels for {num_models} models")
             if all(_is_plain_rbf(k, input_dim) for k in kernels):
-                state["_kern_variance"] = np.array([np.asarray(k.variance).item() for k in kernels])
-                state["_lengthscale"] = np.stack(
-                    [np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels]
+                kernels = RBFKernels(
+                    variance=[np.asarray(k.variance).item() for k in kernels],
+                    lengthscale=[
+                        np.broadcast_to(np.asarray(k.lengthscale, dtype=float), (input_dim,)) for k in kernels
+                    ],
                 )
-            else:
-                state["_kernels"] = tuple(k.copy() for k in kernels)
+        if isinstance(kernels, RBFKernels):
+            state["_kern_variance"], state["_lengthscale"] = kernels.checked(num_models, input_dim)
+        else:
+            state["_kernels"] = tuple(k.copy() for k in kernels)
         self.__setstate__(state)
 
     @classmethod
