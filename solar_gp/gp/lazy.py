@@ -282,15 +282,16 @@ class LazyOSGPR:
         parameters = a.parameters.copy()
         likelihood = a.likelihood
         extra = ()
+        fixed = self._fixed_indices()
         if hold:
-            layout, fixed = a.layout, self._fixed_indices()
+            layout = a.layout
             leaves = [
                 np.array([layout.variance]),
                 np.arange(layout.size)[layout.lengthscale],
                 np.array([noise]),
             ]
             extra = tuple((FIXED, leaf) for leaf in leaves if not np.isin(leaf, fixed).any())
-        if not any(noise in indices for _, indices in extra) and noise not in self._fixed_indices():
+        if not any(noise in indices for _, indices in extra) and noise not in fixed:
             parameters[noise] = floored_noise_variance(parameters[noise])
             if not is_noise_floored(likelihood):
                 likelihood = likelihood.copy()

@@ -149,10 +149,19 @@ class Learner:
     :param slowdown: a factor >= 1 by which updates are made artificially slower, for lag experiments:
         after each update the learner sleeps ``(slowdown - 1)`` times its duration, and the report
         counts the sleep in the update's duration.
+    :param min_batch: the pairs an update waits for, if the caller knows it: a budget capping updates
+        below it is warned about (see :func:`check_learning_options`).
     """
 
-    def __init__(self, model, *, budget: UpdateBudget | None = None, slowdown: float = 1.0) -> None:
-        check_learning_options(model, budget, slowdown)
+    def __init__(
+        self,
+        model,
+        *,
+        budget: UpdateBudget | None = None,
+        slowdown: float = 1.0,
+        min_batch: int | None = None,
+    ) -> None:
+        check_learning_options(model, budget, slowdown, min_batch=min_batch)
         self.model = model
         self.budget = budget or UpdateBudget()
         self.slowdown = float(slowdown)
@@ -252,11 +261,10 @@ class InProcessTrainer:
         self, model, *, train_every: int = 10, use_snapshot: bool = True, budget: UpdateBudget | None = None
     ) -> None:
         self.train_every = as_count(train_every, "train_every", minimum=1)
-        check_learning_options(model, budget, 1.0, min_batch=self.train_every)
         self.use_snapshot = use_snapshot
         self.reports: list[UpdateReport] = []
         """Reports of the updates so far, oldest first."""
-        self._learner = Learner(model, budget=budget)
+        self._learner = Learner(model, budget=budget, min_batch=self.train_every)
         self._predictor = predictor_of(model) if use_snapshot else model
         self._num_submitted = 0
         self._closed = False
