@@ -12,7 +12,6 @@ import dataclasses
 import inspect
 import json
 import logging
-import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -24,6 +23,7 @@ from .experiment.config import TeleopConfig, case_files, load_config, parse_assi
 from .experiment.outputs import (
     SeedRun,
     checkpoints,
+    json_number,
     prepare_directory,
     read_checkpoint,
     remove_checkpoint,
@@ -726,7 +726,7 @@ def _write_rows(path: Path, rows: list) -> Path:
     """Write dataclass ``rows`` to ``path``: a JSON list of objects (.json) or a CSV table (.csv)."""
     records = [dataclasses.asdict(row) for row in rows]
     if path.suffix == ".json":
-        numbers = [{k: None if _is_nan(v) else v for k, v in record.items()} for record in records]
+        numbers = [{k: json_number(v) for k, v in record.items()} for record in records]
         path.write_text(json.dumps(numbers, indent=1, allow_nan=False) + "\n")
     else:
         with path.open("w", newline="") as handle:
@@ -734,10 +734,6 @@ def _write_rows(path: Path, rows: list) -> Path:
             writer.writeheader()
             writer.writerows(records)
     return path
-
-
-def _is_nan(value) -> bool:
-    return isinstance(value, float) and math.isnan(value)
 
 
 def _add_lag_parser(benches) -> None:

@@ -200,8 +200,8 @@ def write_run_outputs(out: Path, config: TeleopConfig, runs: list[SeedRun]) -> l
         metrics["seeds"].append(
             {
                 "seed": run.seed,
-                "rmse_per_pass": [_json_number(value) for value in run.result.pass_rmse.tolist()],
-                **{name: _json_number(summary[name]) for name in METRICS},
+                "rmse_per_pass": [json_number(value) for value in run.result.pass_rmse.tolist()],
+                **{name: json_number(summary[name]) for name in METRICS},
                 "model_file": model_file,
             }
         )
@@ -251,6 +251,6 @@ def _write_trace(path: Path, result: TeleopResult) -> Path:
     return path
 
 
-def _json_number(value: float) -> float | None:
+def json_number(value: float) -> float | None:
     """``value``, or None (JSON null) where it is NaN: a figure that does not apply to the run."""
     return None if isinstance(value, float) and math.isnan(value) else value
