@@ -73,7 +73,23 @@ def test_inference_keeps_gpys_contract():
     assert set(grad_dict) == {"dL_dKbb", "dL_dKbf", "dL_dKba", "dL_dKaa", "dL_dKdiag", "dL_dthetaL"}
     assert all(isinstance(value, (float, np.ndarray)) for value in grad_dict.values())
     assert grad_dict["dL_dKba"].shape == (5, 0) and grad_dict["dL_dKaa"].shape == (0, 0)
-    assert set(Bound._fields) >= {"log_marginal", "posterior"}
+
+
+def test_posterior_is_built_once_when_asked_for_and_matches_its_closed_form():
+    """The bound's posterior is made on first access (an optimiser's trial points never need it), once."""
+    Y, s2, matrices, Kff_diag, prior = streaming_inputs()
+    bound = bound_of(Y, s2, matrices, Kff_diag, prior)
+    assert isinstance(bound, Bound)
+    posterior = bound.posterior
+    assert bound.posterior is posterior
+    Kbb = linalg.add_jitter(matrices["Kbb"])
+    Kba = matrices["Kba"]
+    T = Kbb + matrices["Kbf"] @ matrices["Kbf"].T / s2 + Kba @ prior.Delta @ Kba.T
+    c = matrices["Kbf"] @ Y / s2 + Kba @ prior.eta
+    woodbury_inv = np.linalg.inv(Kbb) - np.linalg.inv(T)
+    np.testing.assert_allclose(posterior.woodbury_inv, woodbury_inv, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(posterior.woodbury_vector, np.linalg.solve(T, c), rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(posterior.eta, np.linalg.solve(Kbb, c), rtol=1e-8, atol=1e-10)
 
 
 def test_posterior_hands_on_its_natural_parameters():

@@ -119,17 +119,53 @@ class StreamingPosterior(Posterior):
         return StreamingPrior(Z=Z, Kaa=self._K, Delta=self.Delta, eta=self.eta)
 
 
-class Bound(NamedTuple):
-    """The bound at given kernel matrices: its value, its gradients and the posterior it implies."""
+class Bound:
+    """The bound at given kernel matrices: its value, its gradients and the posterior it implies.
 
-    log_marginal: float
-    dL_dKbb: np.ndarray  # [M_b, M_b]  symmetric
-    dL_dKbf: np.ndarray  # [M_b, N]
-    dL_dKba: np.ndarray  # [M_b, M_a]
-    dL_dKaa: np.ndarray  # [M_a, M_a]  current hyperparameters
-    dL_dKdiag: np.ndarray  # [N]  diag K(X, X)
-    dL_ds2: float  # the noise variance
-    posterior: StreamingPosterior
+    The posterior is assembled from the bound's factors when first asked for: an optimiser evaluates
+    the bound a dozen times per model and keeps the posterior of one point only. Assembling it is
+    elementwise arithmetic only (every product and solve is made with the bound), so its values do
+    not depend on where it is asked for (BLAS's threading, which can change a product's rounding).
+    """
+
+    __slots__ = (
+        "log_marginal",
+        "dL_dKbb",
+        "dL_dKbf",
+        "dL_dKba",
+        "dL_dKaa",
+        "dL_dKdiag",
+        "dL_ds2",
+        "_factors",
+        "_posterior",
+    )
+
+    def __init__(self, log_marginal, dL_dKbb, dL_dKbf, dL_dKba, dL_dKaa, dL_dKdiag, dL_ds2, factors):
+        self.log_marginal: float = log_marginal
+        self.dL_dKbb: np.ndarray = dL_dKbb  # [M_b, M_b]  symmetric
+        self.dL_dKbf: np.ndarray = dL_dKbf  # [M_b, N]
+        self.dL_dKba: np.ndarray = dL_dKba  # [M_b, M_a]
+        self.dL_dKaa: np.ndarray = dL_dKaa  # [M_a, M_a]  current hyperparameters
+        self.dL_dKdiag: np.ndarray = dL_dKdiag  # [N]  diag K(X, X)
+        self.dL_ds2: float = dL_ds2  # the noise variance
+        self._factors = factors
+        self._posterior: StreamingPosterior | None = None
+
+    @property
+    def posterior(self) -> StreamingPosterior:
+        """The posterior over f(Z) this bound implies (built once, when first asked for)."""
+        if self._posterior is None:
+            Kbb, Lb, Kbb_inv, T_inv, alpha, Delta, eta = self._factors
+            self._posterior = StreamingPosterior(
+                woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv),
+                woodbury_vector=alpha,
+                K=Kbb,
+                K_chol=Lb,
+                Delta=Delta,
+                eta=eta,
+            )
+            self._factors = None
+        return self._posterior
 
 
 def evaluate_bound(
@@ -198,6 +234,7 @@ def evaluate_bound(
     Delta_next = linalg.symmetrize(
         linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(Lb, Phi_whitened).T)
     )  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1
+    eta_next = linalg.solve_lower_transpose(Lb, c_whitened)  # [M_b, R]  Kbb^-1 c
 
     G = -0.5 * R * T_inv - 0.5 * alpha @ alpha.T  # dL/dT
     H = 2.0 * G + R * Kbb_inv
@@ -208,14 +245,6 @@ def evaluate_bound(
         dL_dKaa = -0.5 * R * prior.Delta
     else:
         dL_dKba, dL_dKaa = np.zeros((M, 0)), np.zeros((0, 0))
-    posterior = StreamingPosterior(
-        woodbury_inv=linalg.symmetrize(Kbb_inv - T_inv),
-        woodbury_vector=alpha,
-        K=Kbb,
-        K_chol=Lb,
-        Delta=Delta_next,
-        eta=linalg.solve_lower_transpose(Lb, c_whitened),  # Kbb^-1 c
-    )
     return Bound(
         log_marginal=log_marginal,
         dL_dKbb=linalg.symmetrize(G + 0.5 * R * Kbb_inv - 0.5 * R * Delta_next),
@@ -225,7 +254,7 @@ def evaluate_bound(
         dL_dKdiag=np.full(N, -0.5 * R / s2),
         dL_ds2=-0.5 * N * R / s2
         + (float((residual**2).sum()) + R * trace_Tinv_KbfKfb + R * trace_Kff_minus_Qff) / (2.0 * s2**2),
-        posterior=posterior,
+        factors=(Kbb, Lb, Kbb_inv, T_inv, alpha, Delta_next, eta_next),
     )
 
 

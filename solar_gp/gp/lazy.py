@@ -171,7 +171,7 @@ class LazyOSGPR:
         a = self._arrays
         if a.evaluation is None:
             a.evaluation = self._objective().evaluate_parameters(a.parameters)
-        return a.evaluation.result[0]
+        return a.evaluation.bound.posterior
 
     def streaming_prior(self) -> StreamingPrior:
         """The posterior over f(Z) under the current hyperparameters, frozen, for the next batch."""

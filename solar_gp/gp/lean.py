@@ -67,8 +67,13 @@ class Evaluation(NamedTuple):
     """The bound of an OSGPR evaluated at one setting of its parameters, outside the model."""
 
     parameters: np.ndarray  # [P] the model's param_array it was evaluated at
-    result: tuple[StreamingPosterior, float, dict]  # as StreamingVFE.inference returns them
+    bound: Bound  # the bound and its gradients with respect to the kernel matrices
     gradient: np.ndarray  # [P] d(bound) / d(param_array)
+
+    @property
+    def result(self) -> tuple[StreamingPosterior, float, dict]:
+        """``(posterior, bound, gradients)``, as ``StreamingVFE.inference`` returns them."""
+        return self.bound.posterior, self.bound.log_marginal, gradient_dict(self.bound)
 
 
 def lean_path_unsupported(model) -> str | None:
@@ -292,7 +297,7 @@ class LeanObjective:
         gradient[layout.variance] = dvariance
         gradient[layout.lengthscale] = dlengthscale
         gradient[layout.noise] = bound.dL_ds2
-        return Evaluation(parameters, (bound.posterior, bound.log_marginal, gradient_dict(bound)), gradient)
+        return Evaluation(parameters, bound, gradient)
 
     def evaluate(self, x: np.ndarray) -> Evaluation:
         """The bound, the posterior and d(bound)/d(param_array) at the optimiser's point x [P_free]."""
@@ -330,7 +335,9 @@ class LeanObjective:
         self._failures = 0
         self._last_gradient = evaluation.gradient
         self._recent = [(x.copy(), evaluation), *self._recent[:3]]
-        return -evaluation.result[1], self._to_optimizer_gradient(evaluation.parameters, -evaluation.gradient)
+        return -evaluation.bound.log_marginal, self._to_optimizer_gradient(
+            evaluation.parameters, -evaluation.gradient
+        )
 
     def evaluated_at(self, x: np.ndarray) -> Evaluation | None:
         """The evaluation made at exactly x, if it is among the last few, else None."""
@@ -400,7 +407,7 @@ class LeanLBFGSB(Optimizer):
         )
         info = optimum.info
         self.x_opt = optimum.x
-        self.f_opt = -optimum.evaluation.result[1]
+        self.f_opt = -optimum.evaluation.bound.log_marginal
         self.funct_eval = info["funcalls"]
         self.status = ("Converged", "Maximum number of f evaluations reached", "Error")[info["warnflag"]]
         if info["warnflag"] == 2:
