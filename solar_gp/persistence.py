@@ -40,11 +40,12 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 3
-READABLE_VERSIONS = {"OSGPR": (1, 2, 3), "SolarGP": (1, 2, 3), "PredictorSnapshot": (2, 3)}
+FORMAT_VERSION = 4
+READABLE_VERSIONS = {"OSGPR": (1, 2, 3, 4), "SolarGP": (1, 2, 3, 4), "PredictorSnapshot": (2, 3, 4)}
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
-Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`)."""
+Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`), version 4 one more
+SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -53,6 +54,10 @@ SOLAR_BEFORE_VERSION_3 = {
 """What a SolarGP saved before format version 3 did without the settings and state field that version
 added: a new model for any pair, its hyperparameters learned at once, the fallback at ``d_gen``, and
 every pair in a local model."""
+
+SOLAR_BEFORE_VERSION_4 = {"settings": {"new_model_noise": "base"}}
+"""What a SolarGP saved before format version 4 did without the setting that version added: a new
+local model started from the base model's noise variance."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -463,6 +468,8 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
     state = meta.get("state")
+    if reader.metadata["format_version"] < 4:
+        settings = _as_json_values(SOLAR_BEFORE_VERSION_4["settings"]) | settings
     if reader.metadata["format_version"] < 3:
         settings = _as_json_values(SOLAR_BEFORE_VERSION_3["settings"]) | settings
         if isinstance(state, dict):

@@ -222,8 +222,16 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_4(metadata, arrays):
+    """A SolarGP file's metadata as version 3 wrote it: without the setting version 4 added."""
+    metadata["format_version"] = 3
+    for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
+        del metadata["SolarGP"]["settings"][name]
+
+
 def as_saved_before_version_3(metadata, arrays):
-    """A version-3 SolarGP file's metadata as version 2 wrote it: without what version 3 added."""
+    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 and 4 added."""
+    as_saved_before_version_4(metadata, arrays)
     metadata["format_version"] = 2
     body = metadata["SolarGP"]
     for name in persistence.SOLAR_BEFORE_VERSION_3["settings"]:
@@ -233,8 +241,34 @@ def as_saved_before_version_3(metadata, arrays):
             del body["state"][name]
 
 
+def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
+    before = SolarGP(8, 0.9, new_model_noise="base", min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 12))
+    buffer = io.BytesIO()
+    before.save(buffer)
+    old = tmp_path / "solar_v3.npz"
+    old.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_4))
+    loaded = SolarGP.load(old)
+    assert loaded.new_model_noise == "base" and SolarGP(8).new_model_noise == "median"
+    batch = pairs(rng, 30)
+    before.update(*batch)
+    loaded.update(*batch)
+    assert loaded.num_models == before.num_models > 1
+    assert_same_prediction(before, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+
+
 def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_path):
-    before = SolarGP(8, 0.7, new_model_hyperparameters="learned", min_new_pairs=1, max_iters=5, seed=0)
+    before = SolarGP(
+        8,
+        0.7,
+        new_model_hyperparameters="learned",
+        min_new_pairs=1,
+        new_model_noise="base",
+        max_iters=5,
+        seed=0,
+    )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
@@ -374,7 +408,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 3",
+        "format version 99; this package .* reads versions 1 to 4",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

@@ -181,9 +181,9 @@ def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_n
     seen = {}
     original = solar_module.SolarGP._new_local
 
-    def recording(self, base, W, X, Y, region, rng):
+    def recording(self, base, W, X, Y, region, rng, **kwargs):
         seen.update(prior=base.streaming_prior(), W=W, X=X)
-        return original(self, base, W, X, Y, region, rng)
+        return original(self, base, W, X, Y, region, rng, **kwargs)
 
     monkeypatch.setattr(solar_module.SolarGP, "_new_local", recording)
     solar = grown(
@@ -297,7 +297,9 @@ def far_batch(solar, n, *, seed=5):
 
 
 def test_a_new_model_keeps_the_base_hyperparameters_in_its_first_optimisation():
-    fixed = SolarGP(num_inducing=6, w_gen=0.5, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
+    fixed = SolarGP(
+        num_inducing=6, w_gen=0.5, min_new_pairs=1, new_model_noise="base", max_iters=MAX_ITERS, seed=0
+    )
     fixed.initialize(*sine_batch(0.0, 1.0, n=25))
     Z_before = far_batch(fixed, 6)[0]
     fixed.update(*far_batch(fixed, 6))
@@ -461,6 +463,7 @@ def test_predict_shapes_and_positive_variance():
         ({"scale_outputs": 1}, "scale_outputs"),
         ({"base_fallback": None}, "base_fallback"),
         ({"new_model_hyperparameters": "fixed"}, "new_model_hyperparameters must be one of"),
+        ({"new_model_noise": "smallest"}, "new_model_noise must be one of"),
         ({"min_new_pairs": 0}, "min_new_pairs"),
         ({"min_new_pairs": 2.5}, "min_new_pairs"),
         ({"fallback_distance": 0.0}, "fallback_distance must be positive"),
@@ -549,3 +552,40 @@ def test_repr_shows_the_settings_and_what_was_learned():
         f"PredictorSnapshot(K=1 models + a fallback expert, M=[6, 6], d=1, R={Y.shape[1]}, "
         "weighting='precision', numpy_only=True)"
     )
+
+
+def test_new_model_noise_variance_is_the_median_of_the_base_and_the_informed_local_models():
+    assert solar_module.new_model_noise_variance(0.5, []) == 0.5
+    assert solar_module.new_model_noise_variance(0.5, [0.01]) == pytest.approx(0.255)
+    assert solar_module.new_model_noise_variance(4.0, [0.01, 0.02]) == 0.02
+    assert solar_module.new_model_noise_variance(4.0, [0.01, 0.02, 0.03]) == pytest.approx(0.025)
+
+
+@pytest.mark.parametrize("rule", ["median", "base"])
+def test_a_new_local_model_starts_from_the_noise_its_rule_gives(rule):
+    """Untrained (max_iters 0 for its batch), a new model keeps the noise variance it started from."""
+    solar = SolarGP(5, 0.9, new_model_noise=rule, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=30, seed=0))
+    solar.update(*sine_batch(4.0, 5.0, n=30, seed=1, noise=0.2))
+    assert solar.num_models == 2
+    noises = [m.likelihood.variance.item() for m in (solar.base_model, *solar.local_models)]
+    solar.max_iters = 0
+    solar.update(*sine_batch(8.0, 8.5, n=8, seed=2))
+    assert solar.num_models == 3
+    new = solar.local_models[2].likelihood.variance.item()
+    expected = np.median(noises) if rule == "median" else noises[0]
+    assert new == pytest.approx(expected, rel=1e-12)
+    if rule == "median":
+        assert expected != pytest.approx(noises[0])  # the rules differ here
+
+
+def test_a_new_local_model_ignores_local_models_with_fewer_than_m_pairs():
+    solar = SolarGP(5, 0.9, min_new_pairs=1, new_model_hyperparameters="learned", max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, n=30, seed=0))
+    solar.update(*sine_batch(4.0, 5.0, n=4, seed=1, noise=0.2))  # a second local model of 4 pairs
+    assert solar.num_models == 2
+    base, first, small = (m.likelihood.variance.item() for m in (solar.base_model, *solar.local_models))
+    solar.max_iters = 0
+    solar.update(*sine_batch(8.0, 8.5, n=8, seed=2))
+    assert solar.local_models[2].likelihood.variance.item() == pytest.approx(np.median([base, first]))
+    assert np.median([base, first]) != pytest.approx(np.median([base, first, small]))

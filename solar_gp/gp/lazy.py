@@ -202,7 +202,16 @@ class LazyOSGPR:
         """
         return self.successor(X, Y, self.Z if Z is None else Z, prior=self.streaming_prior(), name=self.name)
 
-    def successor(self, X, Y, Z, *, prior: StreamingPrior | None, name: str = "osgpr") -> LazyOSGPR:
+    def successor(
+        self,
+        X,
+        Y,
+        Z,
+        *,
+        prior: StreamingPrior | None,
+        name: str = "osgpr",
+        noise_variance: float | None = None,
+    ) -> LazyOSGPR:
         """A new model of this one's kernel and noise parameters (and constraints), not yet optimised.
 
         Built at once (as ``OSGPR(X, Y, kern.copy(), Z, prior=prior, likelihood=likelihood.copy())``)
@@ -212,20 +221,24 @@ class LazyOSGPR:
         :param Z: [M', d] its inducing inputs (free).
         :param prior: its streaming prior; None for a first-batch bound.
         :param name: the GPy model's name.
+        :param noise_variance: its starting noise variance; this model's when None.
         """
         if self.is_built:
             model = self._model
             if lean_path_unsupported(model) is not None:
+                likelihood = model.likelihood.copy()
+                if noise_variance is not None:
+                    likelihood.variance = noise_variance
                 return LazyOSGPR(
-                    OSGPR(
-                        X, Y, model.kern.copy(), Z, prior=prior, likelihood=model.likelihood.copy(), name=name
-                    )
+                    OSGPR(X, Y, model.kern.copy(), Z, prior=prior, likelihood=likelihood, name=name)
                 )
             kernel, likelihood = model.kern.copy(), model.likelihood.copy()  # kept unmodified from here
             values = model.param_array[model.Z.size :]
         else:
             a = self._arrays
             kernel, likelihood, values = a.kernel, a.likelihood, a.parameters[a.layout.variance :]
+        if noise_variance is not None:
+            values = np.concatenate([values[:-1], [float(noise_variance)]])  # the noise variance is last
         X, Y, Z = checked_batch(X, Y, self.input_dim, Z, prior)
         layout = ParameterLayout(Z.shape, values.size - 2)
         arrays = _Arrays(X, Y, np.concatenate([Z.ravel(), values]), layout, prior, kernel, likelihood, name)

@@ -38,6 +38,9 @@ SEEDING_RULES = ("hyperparameters", "posterior", "restricted")
 NEW_MODEL_HYPERPARAMETERS = ("base", "learned")
 """What a new local model's first optimisation does with the kernel and noise it starts from."""
 
+NEW_MODEL_NOISE = ("median", "base")
+"""The noise variance a new local model starts from (see :func:`new_model_noise_variance`)."""
+
 SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
 """The mixture rules of :mod:`solar_gp.local.mixture`, and ``"local_precision"``, which depends on w_gen."""
 
@@ -102,6 +105,9 @@ class SolarGP:
     :param new_model_hyperparameters: ``"base"``: a new local model keeps the base model's kernel and
         noise hyperparameters in its first optimisation (its inducing inputs are optimised), and learns
         its own from its second batch on; ``"learned"`` (the paper): it optimises them on its first pairs.
+    :param new_model_noise: the noise variance a new local model starts from: ``"median"``, the median
+        over the base model and every local model given at least M pairs (:func:`new_model_noise_variance`);
+        ``"base"`` (the paper's seeding), the base model's.
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
         pairs of a model too small to open are learned by the base model only (a later update may open a
         model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
@@ -133,6 +139,7 @@ class SolarGP:
         inducing_refresh: float = 0.0,
         inducing_region: bool = False,
         new_model_hyperparameters: str = "base",
+        new_model_noise: str = "median",
         min_new_pairs: int | None = None,
         scale_outputs: bool = True,
         base_fallback: bool = True,
@@ -175,6 +182,8 @@ class SolarGP:
                 f"new_model_hyperparameters must be one of {NEW_MODEL_HYPERPARAMETERS}, "
                 f"got {new_model_hyperparameters!r}"
             )
+        if new_model_noise not in NEW_MODEL_NOISE:
+            raise ValueError(f"new_model_noise must be one of {NEW_MODEL_NOISE}, got {new_model_noise!r}")
         if min_new_pairs is not None:
             as_count(min_new_pairs, "min_new_pairs")
         if not fallback_distance > 0:
@@ -203,6 +212,7 @@ class SolarGP:
         self.inducing_refresh = float(inducing_refresh)
         self.inducing_region = bool(inducing_region)
         self.new_model_hyperparameters = new_model_hyperparameters
+        self.new_model_noise = new_model_noise
         self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
         self.base_fallback = bool(base_fallback)
@@ -313,7 +323,8 @@ class SolarGP:
             extents[k] = _grown_extent(None if is_new else extents[k], Xk)
             region = self._region(extents[k], W)
             if is_new:
-                model = self._new_local(base, W, Xk, Yk, region, rng)
+                noise = self._new_model_noise(base, local, partition.counts)
+                model = self._new_local(base, W, Xk, Yk, region, rng, noise_variance=noise)
                 model.name = f"local_{k}"
             else:
                 model = local[k].update(
@@ -344,18 +355,34 @@ class SolarGP:
             rng=rng,
         )
 
+    def _new_model_noise(self, base: LazyOSGPR, local, counts: np.ndarray) -> float | None:
+        """The noise variance a new local model starts from under ``new_model_noise`` (None: the base's)."""
+        if self.new_model_noise == "base":
+            return None
+        informed = [model.noise_variance for model, count in zip(local, counts) if count >= self.num_inducing]
+        return new_model_noise_variance(base.noise_variance, informed)
+
     def _new_local(
-        self, base: LazyOSGPR, W: np.ndarray, X, Y, region: tuple[np.ndarray, np.ndarray] | None, rng
+        self,
+        base: LazyOSGPR,
+        W: np.ndarray,
+        X,
+        Y,
+        region: tuple[np.ndarray, np.ndarray] | None,
+        rng,
+        *,
+        noise_variance: float | None = None,
     ) -> LazyOSGPR:
         """A new local model for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3).
 
         Its inducing inputs are up to M of its pairs, then (when seeded with a prior) base inducing
         inputs nearest to the pairs' mean, those of the prior only under ``"restricted"`` and those in
-        the model's ``region`` only (a box ``(low, high)``) when one is given.
+        the model's ``region`` only (a box ``(low, high)``) when one is given. It takes the base model's
+        kernel, and its noise variance unless ``noise_variance`` is given.
         """
         Z = initial_inducing_inputs(X, self.num_inducing, rng)
         if self.new_model_seeding == "hyperparameters":
-            return base.successor(X, Y, Z, prior=None)
+            return base.successor(X, Y, Z, prior=None, noise_variance=noise_variance)
         Zb = base.Z
         candidates = np.argsort(np.sum((Zb - X.mean(axis=0)) ** 2, axis=1))
         prior = base.streaming_prior()
@@ -369,7 +396,7 @@ class SolarGP:
                 np.all((Zb[candidates] >= region[0]) & (Zb[candidates] <= region[1]), axis=1)
             ]
         Z = np.vstack([Z, Zb[candidates[: self.num_inducing - Z.shape[0]]]])
-        return base.successor(X, Y, Z, prior=prior)
+        return base.successor(X, Y, Z, prior=prior, noise_variance=noise_variance)
 
     def _region(self, extent: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """The box ``(low, high)`` a local model's inducing inputs stay in, or None (``inducing_region``)."""
@@ -580,6 +607,22 @@ def _grown_extent(extent: np.ndarray | None, X: np.ndarray) -> np.ndarray:
     if extent is not None:
         low, high = np.minimum(extent[0], low), np.maximum(extent[1], high)
     return np.stack([low, high])
+
+
+def new_model_noise_variance(base_noise: float, informed_noises) -> float:
+    """The noise variance a new local model starts from under ``new_model_noise="median"``.
+
+    The median of the base model's noise variance and those of the local models given at least M pairs
+    (``informed_noises``). The data's noise is one property of the sensors, the same in every region,
+    and each model's estimate of it is biased upwards by whatever that model cannot fit: a base model
+    whose M inducing inputs cannot hold the whole domain explains the rest as noise (docs/choices.md).
+    The median of the estimates of models with enough pairs resists both that and a local model that
+    fits a few pairs too closely; with no informed local model it is the base model's.
+
+    :param base_noise: the base model's noise variance.
+    :param informed_noises: the noise variances of the informed local models (possibly none).
+    """
+    return float(np.median([float(base_noise), *map(float, informed_noises)]))
 
 
 def _model_metric(model: LazyOSGPR) -> np.ndarray:
