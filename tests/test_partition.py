@@ -178,9 +178,10 @@ def test_empty_partition():
         ({"max_models": 0}, "max_models must be"),
         ({"max_models": 2.5}, "max_models must be"),
         ({"on_cap": "oldest"}, "on_cap must be one of"),
-        ({"min_new_inputs": 0}, "min_new_inputs must be a positive integer"),
-        ({"min_new_inputs": 1.5}, "min_new_inputs must be a positive integer"),
-        ({"min_new_inputs": True}, "min_new_inputs must be a positive integer"),
+        ({"min_new_inputs": 0}, "min_new_inputs must be an integer >= 1"),
+        ({"min_new_inputs": 1.5}, "min_new_inputs must be an integer >= 1"),
+        ({"min_new_inputs": 2.0}, "min_new_inputs must be an integer >= 1"),
+        ({"min_new_inputs": True}, "min_new_inputs must be an integer >= 1"),
     ],
 )
 def test_assign_rejects_bad_arguments(kwargs, match):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix
+from ..validation import as_count, as_matrix
 
 logger = logging.getLogger(__name__)
 
@@ -124,8 +124,7 @@ class Partition:
             ``UNOPENED`` if its model was not opened), ``[N]``, and the new partition
         """
         X = as_matrix(X, "X", columns=self.input_dim, allow_empty=True)
-        if isinstance(min_new_inputs, bool) or int(min_new_inputs) != min_new_inputs or min_new_inputs < 1:
-            raise ValueError(f"min_new_inputs must be a positive integer, got {min_new_inputs!r}")
+        min_new_inputs = as_count(min_new_inputs, "min_new_inputs")
         log_w_gen = _check_threshold(w_gen)
         W = _check_metric(W, self.input_dim)
         cap = _check_cap(max_models, on_cap)
