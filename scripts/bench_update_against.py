@@ -11,10 +11,11 @@ count, w_gen, weighting and iterations (this tree's defaults where the case sets
 the recorded pairs and updated with every recorded batch, the CPU time of each update taken
 (``time.thread_time``, garbage collection off). The other checkout runs the algorithm as it had it; this
 tree runs it with the settings that reproduce that algorithm (``SAME_ALGORITHM``: a new model seeded
-from the base posterior, its hyperparameters learned at once, opened for any pair, no output scaling, no
-fallback expert). The checkouts alternate, ``--repeats`` times each, and each update's time is the least
-over the repeats. Prints, per case, the updates, the local models at the end of each checkout's replay
-and the median update of each and their ratio. See docs/training.md.
+from the base posterior, its hyperparameters learned at once and its noise the base model's, opened for
+any pair, no output scaling, no fallback expert, no inducing inputs refreshed). The checkouts
+alternate, ``--repeats`` times each, and each update's time is the least over the repeats. Prints,
+per case, the updates, the local models at the end of each checkout's replay and the median update of
+each and their ratio. See docs/training.md.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ SAME_ALGORITHM = {
     "min_new_pairs": 1,
     "scale_outputs": False,
     "base_fallback": False,
+    "new_model_noise": "base",
+    "inducing_refresh": 0.0,
 }
 """This tree's SolarGP settings that reproduce the algorithm of the commits before they existed."""
 

@@ -25,13 +25,16 @@ PAPER_METHOD = {
     "base_fallback": False,
     "scale_outputs": False,
     "new_model_hyperparameters": "learned",
+    "new_model_noise": "base",
     "min_new_pairs": 1,
+    "inducing_refresh": 0.0,
 }
 """SOLAR-GP's settings as the authors publish them: the mixture of eq. (17), a new local model seeded
 with the base model's posterior (their code), the w_gen of their launch file (the paper's Table I
 does not state one; its Fig. 6 found 0.8 best on Baxter, which opens no second model on our Table I
 paths), and none of the package's additions (no base model in the mixture, no output scaling, a new
-model for any pair, a new model's hyperparameters learned on its first pairs; see docs/choices.md)."""
+model for any pair, a new model's hyperparameters learned on its first pairs and started from the base
+model's noise, the previous inducing inputs kept at an update; see docs/choices.md)."""
 
 PAPER_LABEL = "SOLAR-GP paper"
 DEFAULTS_LABEL = "SOLAR-GP defaults"
