@@ -98,7 +98,9 @@ def test_metric_follows_the_base_models_lengthscales():
 
 def test_w_gen_zero_equals_one_osgpr_chain():
     M, seed = 10, 3
-    solar = SolarGP(num_inducing=M, w_gen=0.0, scale_outputs=False, max_iters=MAX_ITERS, seed=seed)
+    solar = SolarGP(
+        num_inducing=M, w_gen=0.0, scale_outputs=False, inducing_refresh=0.0, max_iters=MAX_ITERS, seed=seed
+    )
     batches = [sine_batch(i * 1.0, (i + 1) * 1.5, n=20, seed=i) for i in range(4)]
     solar.initialize(*batches[0])
     X0 = batches[0][0]
@@ -173,6 +175,15 @@ def test_inducing_refresh_mixes_in_new_pairs():
     solar.update(X1, Y1)
     Z = solar.local_models[0].Z.values
     assert np.sum(Z >= 5.0) == 5
+
+
+@pytest.mark.parametrize(("settings", "num_new"), [({}, 2), ({"inducing_refresh": 0.0}, 0)])
+def test_by_default_an_update_replaces_a_tenth_of_the_inducing_inputs_with_new_pairs(settings, num_new):
+    solar = SolarGP(num_inducing=20, w_gen=0.0, max_iters=0, seed=0, **settings)
+    solar.initialize(*sine_batch(0.0, 1.0, n=30))
+    solar.update(*sine_batch(5.0, 6.0, n=20, seed=1))
+    assert np.sum(solar.base_model.Z.values >= 5.0) == num_new
+    assert np.sum(solar.local_models[0].Z.values >= 5.0) == num_new
 
 
 def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_near_the_new_pairs(

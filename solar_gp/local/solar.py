@@ -97,8 +97,9 @@ class SolarGP:
         bound on its own pairs.
     :param inducing_refresh: fraction of an updated model's inducing inputs replaced by new pairs
         before optimisation ("incorporating new data as part of the initial support points can help
-        bias towards newer data", §III-3); 0 keeps the previous inducing inputs (the paper's "typically").
-        A model with fewer than M inducing inputs always grows towards M from its new pairs.
+        bias towards newer data", §III-3), rounded to a whole number of rows; 0 keeps the previous
+        inducing inputs (the paper's "typically"). A model with fewer than M inducing inputs always
+        grows towards M from its new pairs.
     :param inducing_region: keep each local model's inducing inputs in its region: the box around the
         pairs it has received widened by the generation distance (see :mod:`solar_gp.local.inducing`),
         bounded there while optimised, and fill a new model's inducing inputs only from that box.
@@ -136,7 +137,7 @@ class SolarGP:
         on_cap: str = "nearest",
         base_inducing: int | None = None,
         new_model_seeding: str = "restricted",
-        inducing_refresh: float = 0.0,
+        inducing_refresh: float = 0.1,
         inducing_region: bool = False,
         new_model_hyperparameters: str = "base",
         new_model_noise: str = "median",
