@@ -46,8 +46,8 @@ def test_the_paper_row_is_eq17_with_posterior_seeding_at_the_papers_inducing_cou
     model = build_model(config, seed=0)
     assert (model.weighting, model.new_model_seeding, model.num_inducing) == ("paper", "posterior", 40)
     assert not model.base_fallback and not model.scale_outputs  # none of the package's additions
-    assert (model.new_model_hyperparameters, model.new_model_noise, model.min_new_pairs) == ("learned", "base", 1)
-    assert model.inducing_refresh == 0.0
+    paper_seeding = (model.new_model_hyperparameters, model.new_model_noise, model.min_new_pairs)
+    assert paper_seeding == ("learned", "base", 1) and model.inducing_refresh == 0.0
 
 
 def test_the_defaults_row_sets_only_the_inducing_count():
