@@ -241,16 +241,20 @@ def as_saved_before_version_3(metadata, arrays):
             del body["state"][name]
 
 
+def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
+    """``model`` saved, its file rewritten by ``rewrite`` as an older version wrote it, then loaded."""
+    buffer = io.BytesIO()
+    model.save(buffer)
+    path.write_bytes(rewritten(buffer.getvalue(), rewrite))
+    return SolarGP.load(path)
+
+
 def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
     before = SolarGP(8, 0.9, new_model_noise="base", min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
-    buffer = io.BytesIO()
-    before.save(buffer)
-    old = tmp_path / "solar_v3.npz"
-    old.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_4))
-    loaded = SolarGP.load(old)
+    loaded = loaded_as_saved_before(before, as_saved_before_version_4, tmp_path / "solar_v3.npz")
     assert loaded.new_model_noise == "base" and SolarGP(8).new_model_noise == "median"
     batch = pairs(rng, 30)
     before.update(*batch)
@@ -272,11 +276,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
-    buffer = io.BytesIO()
-    before.save(buffer)
-    old = tmp_path / "solar_v2.npz"
-    old.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_3))
-    loaded = SolarGP.load(old)
+    loaded = loaded_as_saved_before(before, as_saved_before_version_3, tmp_path / "solar_v2.npz")
     assert (loaded.new_model_hyperparameters, loaded.min_new_pairs, loaded.fallback_distance) == (
         "learned",
         1,
@@ -289,11 +289,8 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
     before.update(*batch)
     loaded.update(*batch)
     assert_same_prediction(before, loaded, X)
-    untrained = tmp_path / "untrained_v2.npz"
-    buffer = io.BytesIO()
-    SolarGP(8).save(buffer)
-    untrained.write_bytes(rewritten(buffer.getvalue(), as_saved_before_version_3))
-    assert SolarGP.load(untrained).min_new_pairs == 1
+    untrained = loaded_as_saved_before(SolarGP(8), as_saved_before_version_3, tmp_path / "untrained_v2.npz")
+    assert untrained.min_new_pairs == 1
 
 
 def resealed(data: bytes, change) -> bytes:
