@@ -37,6 +37,12 @@ def as_count(value, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+def check_choice(value, name: str, choices: tuple) -> None:
+    """Raise a ``ValueError`` unless ``value`` is one of ``choices``."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+
+
 def as_real(value, name: str) -> float:
     """``value`` as a float, or a ``ValueError`` unless it is a real number (not a bool, not a string)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_count, as_matrix
+from ..validation import as_count, as_matrix, check_choice
 
 logger = logging.getLogger(__name__)
 
@@ -191,8 +191,7 @@ def _check_threshold(w_gen):
 
 
 def _check_cap(max_models, on_cap):
-    if on_cap not in CAP_POLICIES:
-        raise ValueError(f"on_cap must be one of {CAP_POLICIES}, got {on_cap!r}")
+    check_choice(on_cap, "on_cap", CAP_POLICIES)
     if max_models is None:
         return np.inf
     if isinstance(max_models, bool) or int(max_models) != max_models or max_models < 1:

@@ -18,7 +18,7 @@ import numpy as np
 from ..gp import OSGPR
 from ..gp.lazy import LazyOSGPR
 from ..gp.linalg import single_threaded
-from ..validation import as_count, as_matrix, as_real, matching_rows
+from ..validation import as_count, as_matrix, as_real, check_choice, matching_rows
 from .inducing import (
     generation_radius,
     initial_inducing_inputs,
@@ -172,19 +172,12 @@ class SolarGP:
             raise ValueError(f"unknown weighting rule {weighting!r}; valid rules are {SOLAR_WEIGHTING_RULES}")
         if max_models is not None:
             as_count(max_models, "max_models")
-        if on_cap not in CAP_POLICIES:
-            raise ValueError(f"on_cap must be one of {CAP_POLICIES}, got {on_cap!r}")
-        if new_model_seeding not in SEEDING_RULES:
-            raise ValueError(f"new_model_seeding must be one of {SEEDING_RULES}, got {new_model_seeding!r}")
+        check_choice(on_cap, "on_cap", CAP_POLICIES)
+        check_choice(new_model_seeding, "new_model_seeding", SEEDING_RULES)
         if not 0.0 <= inducing_refresh <= 1.0:
             raise ValueError(f"inducing_refresh must be in [0, 1], got {inducing_refresh!r}")
-        if new_model_hyperparameters not in NEW_MODEL_HYPERPARAMETERS:
-            raise ValueError(
-                f"new_model_hyperparameters must be one of {NEW_MODEL_HYPERPARAMETERS}, "
-                f"got {new_model_hyperparameters!r}"
-            )
-        if new_model_noise not in NEW_MODEL_NOISE:
-            raise ValueError(f"new_model_noise must be one of {NEW_MODEL_NOISE}, got {new_model_noise!r}")
+        check_choice(new_model_hyperparameters, "new_model_hyperparameters", NEW_MODEL_HYPERPARAMETERS)
+        check_choice(new_model_noise, "new_model_noise", NEW_MODEL_NOISE)
         if min_new_pairs is not None:
             as_count(min_new_pairs, "min_new_pairs")
         if not fallback_distance > 0:

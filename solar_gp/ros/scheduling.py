@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
 
+from ..validation import check_choice
+
 __all__ = ["EXECUTORS", "Scheduling", "apply_scheduling", "current_scheduling", "make_executor", "scheduled"]
 
 logger = logging.getLogger(__name__)
@@ -46,8 +48,7 @@ class Scheduling:
     nice: int = 0
 
     def __post_init__(self) -> None:
-        if self.executor not in EXECUTORS:
-            raise ValueError(f"executor must be one of {EXECUTORS}, got {self.executor!r}")
+        check_choice(self.executor, "executor", EXECUTORS)
         low, high = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(os.SCHED_FIFO)
         if self.fifo_priority is not None and not (
             isinstance(self.fifo_priority, int) and low <= self.fifo_priority <= high
