@@ -3,13 +3,18 @@
     python scripts/screen_candidates.py LABEL [--set KEY=VALUE ...] [--base-factor F] [--names ...]
         [--seeds 0 1 2] [--jobs 2] [--out results/scenarios]
     python scripts/screen_candidates.py --table LABEL [LABEL ...] [--out results/scenarios]
+    python scripts/screen_candidates.py --against LABEL [LABEL ...] [--out results/scenarios]
 
 The runs are the suite's own SOLAR-GP runs (``solar-gp bench scenarios --set ... --label LABEL``
 stores the same records), without the second round that trains one streaming SGP of SOLAR-GP's total
 inducing count, which costs more than everything else together. ``--base-factor F`` sets each
 scenario's ``base_inducing`` to F times its M. ``--table`` prints, per scenario, each label's
 SOLAR-GP error as mean (min-max) over seeds beside the stored SSGP (M) and SGPR refit; teleoperation
-scenarios in mm (frozen pass), streams in the units of the outputs (test RMSE). See docs/choices.md.
+scenarios in mm (frozen pass), streams in the units of the outputs (test RMSE). ``--against`` prints,
+per scenario and label, the mean (worst seed) and the seeds more than 5 % worse than the run's own base
+model alone / more than 3 times the label's median over seeds, then per label the geometric mean over
+scenarios of its mean error against the first label's, of the per-seed ratios, and the scenarios more
+than 5 % better / worse. See docs/choices.md.
 """
 
 from __future__ import annotations
@@ -21,7 +26,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from solar_gp.experiment.scenarios import SGPR, SOLAR, SSGP, ScenarioRun, load_scenarios
+from solar_gp.experiment.scenarios import (
+    BASE,
+    COLLAPSE_RATIO,
+    SGPR,
+    SOLAR,
+    SSGP,
+    WITHIN,
+    ScenarioRun,
+    load_scenarios,
+)
 from solar_gp.experiment.sweep import execute_all, load_records
 
 
@@ -57,6 +71,48 @@ def table(labels, out):
         print(f"| {case} | " + " | ".join(cells) + " |")
 
 
+def against(labels, out):
+    errors = collections.defaultdict(lambda: collections.defaultdict(dict))  # case -> label -> seed
+    base = collections.defaultdict(lambda: collections.defaultdict(dict))
+    kinds = {}
+    for record in load_records(Path(out), ScenarioRun):
+        if record["model"] in labels and SOLAR in record["methods"]:
+            errors[record["case"]][record["model"]][record["seed"]] = record["methods"][SOLAR]["rmse"]
+            base[record["case"]][record["model"]][record["seed"]] = record["methods"][BASE]["rmse"]
+            kinds[record["case"]] = record["kind"]
+    ratios, seed_ratios = collections.defaultdict(list), collections.defaultdict(list)
+    print("| scenario | " + " | ".join(labels) + " |")
+    print("|---" * (len(labels) + 1) + "|")
+    for case in sorted(errors):
+        unit = 1e3 if kinds[case] == "teleop" else 1.0
+        reference = errors[case].get(labels[0], {})
+        cells = []
+        for label in labels:
+            by_seed = errors[case].get(label, {})
+            seeds = sorted(by_seed)
+            if not seeds:
+                cells.append("-")
+                continue
+            x = unit * np.array([by_seed[s] for s in seeds])
+            b = unit * np.array([base[case][label][s] for s in seeds])
+            worse = int(np.sum(x > (1 + WITHIN) * b))
+            collapsed = int(np.sum(x > COLLAPSE_RATIO * np.median(x)))
+            cells.append(f"{x.mean():.3g} ({x.max():.3g}) {worse}/{collapsed}")
+            if set(seeds) <= set(reference):
+                ratios[label].append(x.mean() / (unit * np.mean([reference[s] for s in seeds])))
+                seed_ratios[label] += [by_seed[s] / reference[s] for s in seeds]
+        print(f"| {case} | " + " | ".join(cells) + " |")
+    print()
+    print("| label | mean-error ratio | per-seed ratio | better / worse |")
+    print("|---|---|---|---|")
+    for label in labels:
+        r = np.array(ratios[label])
+        print(
+            f"| {label} | {np.exp(np.mean(np.log(r))):.3f} | {np.exp(np.mean(np.log(seed_ratios[label]))):.3f} "
+            f"| {int(np.sum(r < 1 - WITHIN))} / {int(np.sum(r > 1 + WITHIN))} |"
+        )
+
+
 def main():
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -69,7 +125,13 @@ def main():
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", default="results/scenarios")
     parser.add_argument("--table", action="store_true", help="print the table of LABELs only")
+    parser.add_argument(
+        "--against", action="store_true", help="print the LABELs against the first one and their base models"
+    )
     args = parser.parse_args()
+    if args.against:
+        against(args.labels, args.out)
+        return
     if not args.table:
         settings = {k: yaml.safe_load(v) for k, v in (pair.split("=", 1) for pair in args.set)}
         run(args.labels[0], settings, args.base_factor, args.names, args.seeds, args.jobs, args.out)

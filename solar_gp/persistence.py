@@ -40,12 +40,16 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 4
-READABLE_VERSIONS = {"OSGPR": (1, 2, 3, 4), "SolarGP": (1, 2, 3, 4), "PredictorSnapshot": (2, 3, 4)}
+FORMAT_VERSION = 5
+READABLE_VERSIONS = {
+    "OSGPR": (1, 2, 3, 4, 5),
+    "SolarGP": (1, 2, 3, 4, 5),
+    "PredictorSnapshot": (2, 3, 4, 5),
+}
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
 Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`), version 4 one more
-SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`)."""
+SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -58,6 +62,10 @@ every pair in a local model."""
 SOLAR_BEFORE_VERSION_4 = {"settings": {"new_model_noise": "base"}}
 """What a SolarGP saved before format version 4 did without the setting that version added: a new
 local model started from the base model's noise variance."""
+
+SOLAR_BEFORE_VERSION_5 = {"settings": {"restricted_radius": None}}
+"""What a SolarGP saved before format version 5 did without the setting that version added: a new
+model's prior restricted to the generation distance."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -468,6 +476,8 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
     state = meta.get("state")
+    if reader.metadata["format_version"] < 5:
+        settings = _as_json_values(SOLAR_BEFORE_VERSION_5["settings"]) | settings
     if reader.metadata["format_version"] < 4:
         settings = _as_json_values(SOLAR_BEFORE_VERSION_4["settings"]) | settings
     if reader.metadata["format_version"] < 3:

@@ -222,8 +222,16 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_5(metadata, arrays):
+    """A SolarGP file's metadata as version 4 wrote it: without the setting version 5 added."""
+    metadata["format_version"] = 4
+    for name in persistence.SOLAR_BEFORE_VERSION_5["settings"]:
+        del metadata["SolarGP"]["settings"][name]
+
+
 def as_saved_before_version_4(metadata, arrays):
-    """A SolarGP file's metadata as version 3 wrote it: without the setting version 4 added."""
+    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 and 5 added."""
+    as_saved_before_version_5(metadata, arrays)
     metadata["format_version"] = 3
     for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
         del metadata["SolarGP"]["settings"][name]
@@ -247,6 +255,20 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
     model.save(buffer)
     path.write_bytes(rewritten(buffer.getvalue(), rewrite))
     return SolarGP.load(path)
+
+
+def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generation_distance(tmp_path):
+    before = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 12))
+    loaded = loaded_as_saved_before(before, as_saved_before_version_5, tmp_path / "solar_v4.npz")
+    assert loaded.restricted_radius is None
+    batch = pairs(rng, 30)
+    before.update(*batch)
+    loaded.update(*batch)
+    assert loaded.num_models == before.num_models > 1
+    assert_same_prediction(before, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
 
 
 def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
@@ -405,7 +427,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 4",
+        "format version 99; this package .* reads versions 1 to 5",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

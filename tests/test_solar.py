@@ -186,9 +186,11 @@ def test_by_default_an_update_replaces_a_tenth_of_the_inducing_inputs_with_new_p
     assert np.sum(solar.local_models[0].Z.values >= 5.0) == num_new
 
 
+@pytest.mark.parametrize("radius", [None, 2.0])
 def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_near_the_new_pairs(
-    monkeypatch,
+    monkeypatch, radius
 ):
+    """Near: within d_gen of a new pair (radius None), or within ``restricted_radius`` lengthscales."""
     seen = {}
     original = solar_module.SolarGP._new_local
 
@@ -198,13 +200,23 @@ def test_restricted_seeding_hands_on_the_base_posterior_on_the_inducing_inputs_n
 
     monkeypatch.setattr(solar_module.SolarGP, "_new_local", recording)
     solar = grown(
-        SolarGP(num_inducing=8, w_gen=0.5, new_model_seeding="restricted", max_iters=MAX_ITERS, seed=0),
+        SolarGP(
+            num_inducing=8,
+            w_gen=0.5,
+            new_model_seeding="restricted",
+            restricted_radius=radius,
+            max_iters=MAX_ITERS,
+            seed=0,
+        ),
         num_batches=4,
         width=1.5,
     )
     new, base_prior = solar.local_models[-1], seen["prior"]
-    near = within_generation_distance(base_prior.Z, seen["X"], seen["W"], solar.w_gen)
+    threshold = solar.w_gen if radius is None else np.exp(-0.5 * radius**2)
+    near = within_generation_distance(base_prior.Z, seen["X"], seen["W"], threshold)
     assert 0 < near.sum() < base_prior.num_inducing
+    d_gen_near = within_generation_distance(base_prior.Z, seen["X"], seen["W"], solar.w_gen)
+    assert (near.sum() > d_gen_near.sum()) == (radius is not None)
     np.testing.assert_array_equal(np.sort(new.prior.Z, axis=0), np.sort(base_prior.Z[near], axis=0))
     kept = [int(np.flatnonzero(np.all(base_prior.Z == z, axis=1))[0]) for z in new.prior.Z]
     m, S = base_prior.mean_and_covariance()
@@ -479,6 +491,9 @@ def test_predict_shapes_and_positive_variance():
         ({"min_new_pairs": 2.5}, "min_new_pairs"),
         ({"fallback_distance": 0.0}, "fallback_distance must be positive"),
         ({"fallback_distance": "far"}, "fallback_distance must be a number"),
+        ({"restricted_radius": 0.0}, "restricted_radius must be positive or None"),
+        ({"restricted_radius": float("nan")}, "restricted_radius must be positive or None"),
+        ({"restricted_radius": "wide"}, "restricted_radius must be a number"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):

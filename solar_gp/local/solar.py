@@ -109,6 +109,10 @@ class SolarGP:
     :param new_model_noise: the noise variance a new local model starts from: ``"median"``, the median
         over the base model and every local model given at least M pairs (:func:`new_model_noise_variance`);
         ``"base"`` (the paper's seeding), the base model's.
+    :param restricted_radius: under ``"restricted"`` seeding, the W-distance (in base lengthscales) from
+        its pairs within which the base inducing inputs make a new model's prior and fill its inducing
+        inputs; None: the generation distance ``d_gen``. Wider suits streams whose base model fits the
+        domain, at a cost on workspace tours (docs/choices.md).
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
         pairs of a model too small to open are learned by the base model only (a later update may open a
         model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
@@ -141,6 +145,7 @@ class SolarGP:
         inducing_region: bool = False,
         new_model_hyperparameters: str = "base",
         new_model_noise: str = "median",
+        restricted_radius: float | None = None,
         min_new_pairs: int | None = None,
         scale_outputs: bool = True,
         base_fallback: bool = True,
@@ -149,6 +154,8 @@ class SolarGP:
         noise_variance: float = 1e-2,
         seed: int | None = None,
     ):
+        if restricted_radius is not None and not as_real(restricted_radius, "restricted_radius") > 0:
+            raise ValueError(f"restricted_radius must be positive or None, got {restricted_radius!r}")
         w_gen, inducing_refresh, noise_variance, fallback_distance = (
             as_real(value, name)
             for value, name in (
@@ -207,6 +214,7 @@ class SolarGP:
         self.inducing_region = bool(inducing_region)
         self.new_model_hyperparameters = new_model_hyperparameters
         self.new_model_noise = new_model_noise
+        self.restricted_radius = None if restricted_radius is None else float(restricted_radius)
         self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
         self.base_fallback = bool(base_fallback)
@@ -381,7 +389,7 @@ class SolarGP:
         candidates = np.argsort(np.sum((Zb - X.mean(axis=0)) ** 2, axis=1))
         prior = base.streaming_prior()
         if self.new_model_seeding == "restricted":
-            near = within_generation_distance(Zb[candidates], X, W, self.w_gen)
+            near = within_generation_distance(Zb[candidates], X, W, self._restriction_threshold())
             kept = candidates[near] if np.any(near) else candidates[: self.num_inducing]
             prior = prior.marginal(kept)
             candidates = kept
@@ -391,6 +399,13 @@ class SolarGP:
             ]
         Z = np.vstack([Z, Zb[candidates[: self.num_inducing - Z.shape[0]]]])
         return base.successor(X, Y, Z, prior=prior, noise_variance=noise_variance)
+
+    def _restriction_threshold(self) -> float:
+        """The proximity (eq. 11) within which base inducing inputs restrict a new model's prior:
+        ``w_gen``, or that of a point at ``restricted_radius``."""
+        if self.restricted_radius is None:
+            return self.w_gen
+        return float(np.exp(-0.5 * self.restricted_radius**2))
 
     def _region(self, extent: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """The box ``(low, high)`` a local model's inducing inputs stay in, or None (``inducing_region``)."""
