@@ -269,6 +269,10 @@ def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generatio
     loaded.update(*batch)
     assert loaded.num_models == before.num_models > 1
     assert_same_prediction(before, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+    wider = SolarGP(8, 0.9, restricted_radius=1.5)
+    buffer = io.BytesIO()
+    wider.save(buffer)
+    assert SolarGP.load(io.BytesIO(buffer.getvalue())).restricted_radius == 1.5
 
 
 def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
