@@ -49,42 +49,43 @@ def run(label, settings, base_factor, names, seeds, jobs, out):
     execute_all(runs, Path(out), n_jobs=jobs)
 
 
-def table(labels, out):
-    errors = collections.defaultdict(lambda: collections.defaultdict(dict))  # case -> column -> seed
-    kinds = {}
+def stored_errors(out):
+    """``case -> column -> seed -> RMSE`` of every stored run, in mm for teleoperation scenarios.
+
+    A label's SOLAR-GP runs are under the label, its base model alone under ``(label, BASE)``, the
+    other methods under their names.
+    """
+    errors = collections.defaultdict(lambda: collections.defaultdict(dict))
     for record in load_records(Path(out), ScenarioRun):
-        kinds[record["case"]] = record["kind"]
+        unit = 1e3 if record["kind"] == "teleop" else 1.0
         for method, figures in record["methods"].items():
-            column = record["model"] if method == SOLAR else method
-            if column in labels or method in (SSGP, SGPR):
-                errors[record["case"]][column][record["seed"]] = figures["rmse"]
+            column = {SOLAR: record["model"], BASE: (record["model"], BASE)}.get(method, method)
+            errors[record["case"]][column][record["seed"]] = unit * figures["rmse"]
+    return errors
+
+
+def table(labels, out):
+    errors = stored_errors(out)
     columns = [*labels, SSGP, SGPR]
     print("| scenario | " + " | ".join(columns) + " |")
     print("|---" * (len(columns) + 1) + "|")
     for case in sorted(errors):
-        unit = 1e3 if kinds[case] == "teleop" else 1.0
         cells = []
         for column in columns:
             by_seed = errors[case].get(column, {})
-            x = unit * np.array([by_seed[s] for s in sorted(by_seed)])
+            x = np.array([by_seed[s] for s in sorted(by_seed)])
             cells.append(f"{x.mean():.3g} ({x.min():.3g}-{x.max():.3g})" if x.size else "-")
         print(f"| {case} | " + " | ".join(cells) + " |")
 
 
 def against(labels, out):
-    errors = collections.defaultdict(lambda: collections.defaultdict(dict))  # case -> label -> seed
-    base = collections.defaultdict(lambda: collections.defaultdict(dict))
-    kinds = {}
-    for record in load_records(Path(out), ScenarioRun):
-        if record["model"] in labels and SOLAR in record["methods"]:
-            errors[record["case"]][record["model"]][record["seed"]] = record["methods"][SOLAR]["rmse"]
-            base[record["case"]][record["model"]][record["seed"]] = record["methods"][BASE]["rmse"]
-            kinds[record["case"]] = record["kind"]
+    errors = stored_errors(out)
     ratios, seed_ratios = collections.defaultdict(list), collections.defaultdict(list)
     print("| scenario | " + " | ".join(labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
     for case in sorted(errors):
-        unit = 1e3 if kinds[case] == "teleop" else 1.0
+        if not any(label in errors[case] for label in labels):
+            continue
         reference = errors[case].get(labels[0], {})
         cells = []
         for label in labels:
@@ -93,13 +94,13 @@ def against(labels, out):
             if not seeds:
                 cells.append("-")
                 continue
-            x = unit * np.array([by_seed[s] for s in seeds])
-            b = unit * np.array([base[case][label][s] for s in seeds])
+            x = np.array([by_seed[s] for s in seeds])
+            b = np.array([errors[case][(label, BASE)][s] for s in seeds])
             worse = int(np.sum(x > (1 + WITHIN) * b))
             collapsed = int(np.sum(x > COLLAPSE_RATIO * np.median(x)))
             cells.append(f"{x.mean():.3g} ({x.max():.3g}) {worse}/{collapsed}")
             if set(seeds) <= set(reference):
-                ratios[label].append(x.mean() / (unit * np.mean([reference[s] for s in seeds])))
+                ratios[label].append(x.mean() / np.mean([reference[s] for s in seeds]))
                 seed_ratios[label] += [by_seed[s] / reference[s] for s in seeds]
         print(f"| {case} | " + " | ".join(cells) + " |")
     print()
