@@ -108,8 +108,9 @@ def against(labels, out):
     print("|---|---|---|---|")
     for label in labels:
         r = np.array(ratios[label])
+        seed_mean = np.exp(np.mean(np.log(seed_ratios[label])))
         print(
-            f"| {label} | {np.exp(np.mean(np.log(r))):.3f} | {np.exp(np.mean(np.log(seed_ratios[label]))):.3f} "
+            f"| {label} | {np.exp(np.mean(np.log(r))):.3f} | {seed_mean:.3f} "
             f"| {int(np.sum(r < 1 - WITHIN))} / {int(np.sum(r > 1 + WITHIN))} |"
         )
 

@@ -512,7 +512,7 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
                 30,
                 "the predictor to report the stale model",
             )
-            _, _, unanswered = tester.stream(waypoints, 20.0)
+            _, _, unanswered = tester.stream(waypoints, 20.0, settle=2.0)  # late answers count
             assert unanswered == 0  # the predictor keeps serving its last snapshot
             received = int(tester.status["predictor"]["snapshots_received"])
 
@@ -587,7 +587,7 @@ def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts
             assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
             assert count("waiting_pairs") == 0 and status()["trainer_pid"] == ""
             paused = count("paused_pairs")
-            _, _, unanswered = tester.stream(waypoints, 20.0)
+            _, _, unanswered = tester.stream(waypoints, 20.0, settle=2.0)  # late answers count
             assert unanswered == 0  # the predictor keeps serving the last snapshot
             tester.spin_until(lambda: count("paused_pairs") > paused, 10, "pairs measured after giving up")
             assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")

@@ -1,11 +1,11 @@
 """solar_gp.teleop.trainers: update budgets (even sub-sampling, iterations cut by time), the Learner
-(pending pairs, failures, artificial slow-down) and the in-process trainer."""
+(pending pairs, failures, artificial slow-down), the in-process trainer and the restart rule."""
 
 import numpy as np
 import pytest
 
 from solar_gp.teleop import InProcessTrainer, UpdateBudget
-from solar_gp.teleop.trainers import Learner
+from solar_gp.teleop.trainers import Learner, Restarts, TrainerError
 
 
 class RecordingModel:
@@ -139,3 +139,51 @@ def test_a_cap_below_the_batch_an_update_waits_for_is_warned_of(caplog):
             RecordingModel(), train_every=10, use_snapshot=False, budget=UpdateBudget(seconds=1.0)
         )
     assert caplog.text == ""
+
+
+class DyingTrainer:
+    """Raises TrainerError at the calls listed in ``deaths`` (0-based), counts its restarts."""
+
+    def __init__(self, deaths):
+        self.deaths, self.calls, self.restarts = set(deaths), 0, 0
+
+    def snapshot(self):
+        call, self.calls = self.calls, self.calls + 1
+        if call in self.deaths:
+            raise TrainerError(f"trainer process died at call {call}")
+        return call
+
+    def restart(self):
+        self.restarts += 1
+
+
+def test_restarts_restart_the_trainer_until_max_restarts_then_raise_the_next_fault():
+    restarts, trainer, seen = Restarts(2), DyingTrainer(deaths={0, 2, 4}), []
+
+    def on_fault(error, restarting):
+        seen.append((str(error), restarting))
+
+    assert restarts.call(trainer, trainer.snapshot, on_fault) == 1
+    assert restarts.call(trainer, trainer.snapshot, on_fault) == 3
+    assert trainer.restarts == restarts.num_restarts == 2
+    with pytest.raises(TrainerError, match="call 4"):
+        restarts.call(trainer, trainer.snapshot, on_fault)
+    assert trainer.restarts == 2
+    assert seen == [
+        ("trainer process died at call 0", True),
+        ("trainer process died at call 2", True),
+        ("trainer process died at call 4", False),
+    ]
+
+
+def test_restarts_count_over_every_trainer_and_zero_raises_the_first_fault():
+    restarts = Restarts(1)
+    restarts.recover(DyingTrainer(()), TrainerError("first"), lambda error, restarting: None)
+    with pytest.raises(TrainerError, match="second"):
+        restarts.recover(DyingTrainer(()), TrainerError("second"), lambda error, restarting: None)
+    trainer = DyingTrainer({0})
+    with pytest.raises(TrainerError, match="call 0"):
+        Restarts(0).call(trainer, trainer.snapshot, lambda error, restarting: None)
+    assert trainer.restarts == 0
+    with pytest.raises(ValueError, match="max_restarts"):
+        Restarts(-1)

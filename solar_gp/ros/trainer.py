@@ -36,7 +36,7 @@ from std_msgs.msg import UInt8MultiArray
 from ..encoding import AngleEncoder
 from ..experiment.runner import MODELS, TeleopConfig, build_model, build_robot
 from ..teleop.runtime import Trainer
-from ..teleop.trainers import TrainerError
+from ..teleop.trainers import Restarts, TrainerError
 from .messages import (
     MessageError,
     check_age,
@@ -129,6 +129,7 @@ class TrainerNode(Node):
         """Pairs measured; of them, skipped as repeats or while not learning, and sent to be learned; of
         those, learned in a (successful) update, and left unlearned by a trainer that gave up; updates,
         failed updates; trainer processes that died, restarts, and the pairs restarts sent again."""
+        self._restarts = Restarts(s.max_restarts)
         self.gave_up = False
         """Whether the trainer died once more than ``max_restarts`` allows (learning then stops)."""
         self.last_fault = ""
@@ -286,43 +287,54 @@ class TrainerNode(Node):
     def _recovering(self, call):
         """``call()`` (a method of the trainer), restarting the trainer and calling again after each
         fault while restarts remain; None once the trainer has given up."""
-        while True:
+        while not self.gave_up:
             try:
                 return call()
             except TrainerError as err:
-                if not self._recover(err):
-                    return None
+                self._recover(err)
+        return None
 
-    def _recover(self, error: TrainerError) -> bool:
-        """After the trainer process died: restart it from its last good model with every pair not yet
-        learned, if ``max_restarts`` allows (True); otherwise give up (False)."""
+    def _recover(self, error: TrainerError) -> None:
+        """After the trainer process died: restart it with every pair not yet learned while
+        ``max_restarts`` allows (:class:`~solar_gp.teleop.trainers.Restarts`), else give up."""
+        try:
+            self._restarts.recover(self._trainer, error, self._on_fault)
+        except TrainerError:
+            self._give_up()
+            return
+        self.publish_status()
+
+    def _on_fault(self, error: TrainerError, restarting: bool) -> None:
+        """Count and log a fault of the trainer process, before it is restarted or given up on."""
         trainer = self._trainer
         self._account(trainer)
         self.counts["trainer_faults"] += 1
         self.last_fault = str(error).splitlines()[0]
         waiting = trainer.pending()[0].shape[0]
         limit = self.settings.max_restarts
-        if self.counts["trainer_restarts"] < limit:
+        if restarting:
             self.counts["trainer_restarts"] += 1
             self.counts["resent_pairs"] += waiting
             self.get_logger().error(
                 f"trainer fault: {self.last_fault}; restarting it from its last good model (restart "
                 f"{self.counts['trainer_restarts']} of {limit}) with {waiting} pair(s) not yet learned"
             )
-            trainer.restart()
-            self.publish_status()
-            return True
-        self.get_logger().error(
-            f"trainer fault: {self.last_fault}; no restart left (max_restarts {limit}): learning stops, "
-            f"{waiting} pair(s) stay unlearned; the last snapshot stays published"
-        )
+        else:
+            self.get_logger().error(
+                f"trainer fault: {self.last_fault}; no restart left (max_restarts {limit}): learning stops, "
+                f"{waiting} pair(s) stay unlearned; the last snapshot stays published"
+            )
+
+    def _give_up(self) -> None:
+        """Stop learning for good: the trainer process ends, the pairs waiting stay unlearned."""
+        trainer = self._trainer
+        waiting = trainer.pending()[0].shape[0]
         trainer.terminate()
         self._trainer = None
         self.gave_up = True
         self.counts["unlearned_pairs"] += waiting + sum(X.shape[0] for X, _ in self._pending)
         self._pending.clear()
         self.publish_status()
-        return False
 
     def _account(self, trainer: Trainer) -> None:
         for report in trainer.reports[self._reports_seen :]:

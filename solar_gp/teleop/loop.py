@@ -35,7 +35,7 @@ from ..encoding import AngleEncoder
 from ..metrics import rmse, tracking_errors
 from ..robots.kinematics import Arm
 from ..validation import as_count, as_matrix
-from .trainers import InProcessTrainer, TrainerError, UpdateReport
+from .trainers import InProcessTrainer, Restarts, TrainerError, UpdateReport
 
 __all__ = [
     "Checkpoint",
@@ -615,30 +615,32 @@ class _Tally:
 
 
 class _Faults:
-    """The loop's faults: each recorded, the trainer restarted while restarts remain."""
+    """The loop's faults, each recorded as a :class:`TrainerFault`; restarts follow :class:`Restarts`."""
 
     def __init__(self, trainer, max_restarts: int) -> None:
         self.trainer = trainer
-        self.max_restarts = as_count(max_restarts, "max_restarts", minimum=0)
+        self.restarts = Restarts(max_restarts)
         self.faults: list[TrainerFault] = []
 
     def recover(self, error: TrainerError, step: int) -> None:
         """Record ``error`` at ``step`` and restart the trainer, or raise it when no restart is left."""
-        restarting = len(self.faults) < self.max_restarts
-        self.faults.append(TrainerFault(step, str(error), restarting))
-        if not restarting:
-            logger.error("trainer fault at step %d, no restart left: %s", step, error)
-            raise error
-        logger.warning("trainer fault at step %d (%s); restarting from the last good model", step, error)
-        self.trainer.restart()
+        self.restarts.recover(self.trainer, error, self._recorder(step))
 
     def call(self, method, step: int):
         """``method()``, recovering from trainer faults (and calling it again) while restarts remain."""
-        while True:
-            try:
-                return method()
-            except TrainerError as err:
-                self.recover(err, step)
+        return self.restarts.call(self.trainer, method, self._recorder(step))
+
+    def _recorder(self, step: int):
+        def record(error: TrainerError, restarting: bool) -> None:
+            self.faults.append(TrainerFault(step, str(error), restarting))
+            if restarting:
+                logger.warning(
+                    "trainer fault at step %d (%s); restarting from the last good model", step, error
+                )
+            else:
+                logger.error("trainer fault at step %d, no restart left: %s", step, error)
+
+        return record
 
 
 def _pace(start: float, num_done: int, period: float | None) -> None:

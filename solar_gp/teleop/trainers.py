@@ -26,6 +26,7 @@ __all__ = [
     "UPDATE_ERRORS",
     "InProcessTrainer",
     "Learner",
+    "Restarts",
     "TrainerError",
     "UpdateBudget",
     "UpdateReport",
@@ -41,6 +42,39 @@ UPDATE_ERRORS = (np.linalg.LinAlgError, ValueError)
 
 class TrainerError(RuntimeError):
     """The trainer process died (its exit code or traceback is in the message) or did not answer."""
+
+
+class Restarts:
+    """The one rule for a trainer that dies: restart it from its last good model while restarts remain.
+
+    Shared by the teleoperation loop and the ROS trainer node. A trainer that raised
+    :class:`TrainerError` is restarted (``trainer.restart()``: a new process from its last good model,
+    every pair not yet learned resent) while fewer than ``max_restarts`` restarts were made, over the
+    life of this object; the fault after that is raised.
+
+    :param max_restarts: how many restarts are allowed (0: the first fault is raised).
+    """
+
+    def __init__(self, max_restarts: int) -> None:
+        self.max_restarts = as_count(max_restarts, "max_restarts", minimum=0)
+        self.num_restarts = 0
+
+    def recover(self, trainer, error: TrainerError, on_fault) -> None:
+        """After ``error``: ``on_fault(error, restarting)``, then restart ``trainer`` or raise ``error``."""
+        restarting = self.num_restarts < self.max_restarts
+        on_fault(error, restarting)
+        if not restarting:
+            raise error
+        self.num_restarts += 1
+        trainer.restart()
+
+    def call(self, trainer, method, on_fault):
+        """``method()`` (a method of ``trainer``), recovering and calling again after each fault."""
+        while True:
+            try:
+                return method()
+            except TrainerError as err:
+                self.recover(trainer, err, on_fault)
 
 
 @dataclass(frozen=True)
