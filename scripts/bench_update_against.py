@@ -12,7 +12,8 @@ the recorded pairs and updated with every recorded batch, the CPU time of each u
 (``time.thread_time``, garbage collection off). The other checkout runs the algorithm as it had it; this
 tree runs it with the settings that reproduce that algorithm (``SAME_ALGORITHM``: a new model seeded
 from the base posterior, its hyperparameters learned at once and its noise the base model's, opened for
-any pair, no output scaling, no fallback expert, no inducing inputs refreshed). The checkouts
+any pair, no output scaling, no fallback expert, no inducing inputs refreshed, the mixture weighed by
+predictive variances). The checkouts
 alternate, ``--repeats`` times each, and each update's time is the least over the repeats. Prints,
 per case, the updates, the local models at the end of each checkout's replay and the median update of
 each and their ratio. See docs/training.md.
@@ -41,6 +42,7 @@ SAME_ALGORITHM = {
     "base_fallback": False,
     "new_model_noise": "base",
     "inducing_refresh": 0.0,
+    "weighting_variance": "predictive",
 }
 """This tree's SolarGP settings that reproduce the algorithm of the commits before they existed."""
 

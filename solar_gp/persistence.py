@@ -40,16 +40,17 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6
 READABLE_VERSIONS = {
-    "OSGPR": (1, 2, 3, 4, 5),
-    "SolarGP": (1, 2, 3, 4, 5),
-    "PredictorSnapshot": (2, 3, 4, 5),
+    "OSGPR": (1, 2, 3, 4, 5, 6),
+    "SolarGP": (1, 2, 3, 4, 5, 6),
+    "PredictorSnapshot": (2, 3, 4, 5, 6),
 }
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
 Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`), version 4 one more
-SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`)."""
+SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`),
+version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -66,6 +67,10 @@ local model started from the base model's noise variance."""
 SOLAR_BEFORE_VERSION_5 = {"settings": {"restricted_radius": None}}
 """What a SolarGP saved before format version 5 did without the setting that version added: a new
 model's prior restricted to the generation distance."""
+
+BEFORE_VERSION_6 = {"weighting_variance": "predictive"}
+"""What a SolarGP or a snapshot saved before format version 6 did without the setting that version
+added: the mixture weighed each model by its predictive variance, noise included."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -476,6 +481,8 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
     state = meta.get("state")
+    if reader.metadata["format_version"] < 6:
+        settings = _as_json_values(BEFORE_VERSION_6) | settings
     if reader.metadata["format_version"] < 5:
         settings = _as_json_values(SOLAR_BEFORE_VERSION_5["settings"]) | settings
     if reader.metadata["format_version"] < 4:
@@ -632,6 +639,7 @@ def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
     meta["mixture"] = {
         "weighting": snapshot.weighting,
         "top_k": snapshot.top_k,
+        "weighting_variance": snapshot.weighting_variance,
         "fallback_log_proximity": state["_fallback_log_proximity"],
     }
     return meta
@@ -648,6 +656,9 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
     vectors, inverses = arrays["woodbury_vector"], arrays["woodbury_inv"]
     if vectors.ndim != 3 or inverses.ndim != 3:
         raise ValueError("woodbury_vector and woodbury_inv must be 3-D")
+    mixture = _field(meta, "mixture", dict)
+    if reader.metadata["format_version"] < 6:
+        mixture = BEFORE_VERSION_6 | mixture
     common = dict(
         centers=arrays["centers"],
         W=arrays["W"],
@@ -655,7 +666,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         woodbury_vector=[v[:m] for v, m in zip(vectors, sizes)],
         woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
         noise_variance=arrays["noise_variance"],
-        **_field(meta, "mixture", dict),
+        **mixture,
     )
     kernel = _field(meta, "kernel", dict)
     kind = _field(kernel, "type", str)

@@ -200,6 +200,31 @@ def test_mixture_predict_composes_local_predictions():
     np.testing.assert_allclose(var, np.einsum("nk,knr->nr", p, v + mu**2) - expected_mean**2, rtol=1e-9)
 
 
+def test_mixture_predict_weighs_by_the_latent_variance_when_asked():
+    """Under "latent" the rule sees each model's variance of f; the mixture's variance keeps the noise."""
+    rng = np.random.default_rng(4)
+    models, centers, W = (
+        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)],
+        np.array([[0.0, 0.0], [2.0, 2.0]]),
+        np.ones(2),
+    )
+    models[1].likelihood.variance = 0.3  # a model that leaves more of its data unexplained
+    X = rng.normal(size=(6, 2)) + 1.0
+    mean, var = mixture_predict(models, centers, W, X, weighting="precision", weighting_variance="latent")
+    latent = [m.predict(X, include_likelihood=False) for m in models]
+    p = normalised_rows(np.exp(log_proximity(X, centers, W)) / np.hstack([v for _, v in latent]))
+    mu = np.stack([m for m, _ in latent])
+    noise = [m.likelihood.variance.item() for m in models]
+    v = np.stack([np.broadcast_to(v + s2, mu[0].shape) for s2, (_, v) in zip(noise, latent)])
+    expected_mean = np.einsum("nk,knr->nr", p, mu)
+    np.testing.assert_allclose(mean, expected_mean, rtol=1e-12)
+    np.testing.assert_allclose(var, np.einsum("nk,knr->nr", p, v + mu**2) - expected_mean**2, rtol=1e-9)
+    predictive_mean, _ = mixture_predict(models, centers, W, X, weighting="precision")
+    assert not np.allclose(predictive_mean, mean, rtol=1e-6, atol=0)
+    with pytest.raises(ValueError, match=r"weighting_variance must be one of \('predictive', 'latent'\)"):
+        mixture_predict(models, centers, W, X, weighting_variance="noise")
+
+
 def test_mixture_predict_of_one_model_is_its_prediction():
     rng = np.random.default_rng(5)
     model = sparse_gp(rng, 0.0, num_outputs=3)

@@ -222,15 +222,23 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_6(metadata, arrays):
+    """A SolarGP file's metadata as version 5 wrote it: without the setting version 6 added."""
+    metadata["format_version"] = 5
+    for name in persistence.BEFORE_VERSION_6:
+        del metadata["SolarGP"]["settings"][name]
+
+
 def as_saved_before_version_5(metadata, arrays):
-    """A SolarGP file's metadata as version 4 wrote it: without the setting version 5 added."""
+    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 and 6 added."""
+    as_saved_before_version_6(metadata, arrays)
     metadata["format_version"] = 4
     for name in persistence.SOLAR_BEFORE_VERSION_5["settings"]:
         del metadata["SolarGP"]["settings"][name]
 
 
 def as_saved_before_version_4(metadata, arrays):
-    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 and 5 added."""
+    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 6 added."""
     as_saved_before_version_5(metadata, arrays)
     metadata["format_version"] = 3
     for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
@@ -238,7 +246,7 @@ def as_saved_before_version_4(metadata, arrays):
 
 
 def as_saved_before_version_3(metadata, arrays):
-    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 and 4 added."""
+    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 6 added."""
     as_saved_before_version_4(metadata, arrays)
     metadata["format_version"] = 2
     body = metadata["SolarGP"]
@@ -257,8 +265,48 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
     return SolarGP.load(path)
 
 
+def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
+    before = SolarGP(8, 0.9, weighting_variance="predictive", min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 30))
+    assert before.num_models > 1
+    loaded = loaded_as_saved_before(before, as_saved_before_version_6, tmp_path / "solar_v5.npz")
+    assert loaded.weighting_variance == "predictive" and SolarGP(8).weighting_variance == "latent"
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(before, loaded, X)
+    assert_same_prediction(before.snapshot(), loaded.snapshot(), X)
+    latent = SolarGP(8, 0.9)
+    buffer = io.BytesIO()
+    latent.save(buffer)
+    assert SolarGP.load(io.BytesIO(buffer.getvalue())).weighting_variance == "latent"
+
+
+def test_a_snapshot_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
+    model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    model.initialize(*pairs(rng, 20))
+    model.update(*pairs(rng, 30))
+    buffer = io.BytesIO()
+    model.snapshot().save(buffer)
+    assert PredictorSnapshot.load(io.BytesIO(buffer.getvalue())).weighting_variance == "latent"
+
+    def as_version_5(metadata, arrays):
+        metadata["format_version"] = 5
+        del metadata["PredictorSnapshot"]["mixture"]["weighting_variance"]
+
+    path = tmp_path / "snapshot_v5.npz"
+    path.write_bytes(rewritten(buffer.getvalue(), as_version_5))
+    loaded = PredictorSnapshot.load(path)
+    assert loaded.weighting_variance == "predictive"
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert not np.allclose(model.snapshot().predict(X)[0], loaded.predict(X)[0], rtol=1e-6, atol=0)
+    model.weighting_variance = "predictive"
+    assert_same_prediction(model.snapshot(), loaded, X)
+
+
 def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generation_distance(tmp_path):
-    before = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    before = SolarGP(8, 0.9, weighting_variance="predictive", min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
@@ -276,7 +324,9 @@ def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generatio
 
 
 def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
-    before = SolarGP(8, 0.9, new_model_noise="base", min_new_pairs=1, max_iters=5, seed=0)
+    before = SolarGP(
+        8, 0.9, weighting_variance="predictive", new_model_noise="base", min_new_pairs=1, max_iters=5, seed=0
+    )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
@@ -296,6 +346,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
         new_model_hyperparameters="learned",
         min_new_pairs=1,
         new_model_noise="base",
+        weighting_variance="predictive",
         max_iters=5,
         seed=0,
     )
@@ -431,7 +482,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 5",
+        "format version 99; this package .* reads versions 1 to 6",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

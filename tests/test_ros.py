@@ -59,6 +59,29 @@ def _domain(offset: int) -> int:
     return _DOMAIN_BASE + offset
 
 
+def _streamed_until(tester, waypoints, condition, what: str, *, attempts: int = 3, wait: float = 20.0):
+    """Stream the path until ``condition()`` holds, waiting up to ``wait`` s after each stream.
+
+    On a busy machine the middleware now and then delivers a burst of measurements late (seen: a
+    stream's pairs too few for the trainer's next batch, targets dropped as older than
+    max_message_age), so a test that needs something to happen streams again, up to ``attempts`` times.
+    """
+    for _ in range(attempts):
+        tester.stream(waypoints, 20.0)
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline:
+            if condition():
+                return
+            tester.spin_for(0.1)
+    raise AssertionError(f"no {what} after {attempts} streams of the path")
+
+
+def _answers_a_whole_stream(tester, waypoints, attempts: int = 3) -> bool:
+    """Whether some stream of the path, of up to ``attempts``, had every target answered (late answers
+    counted); see :func:`_streamed_until` for why one stream is not enough."""
+    return any(tester.stream(waypoints, 20.0, settle=2.0)[2] == 0 for _ in range(attempts))
+
+
 def _solar_snapshot() -> PredictorSnapshot:
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (30, 2))
@@ -499,8 +522,7 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
             trainer = lambda: tester.status["trainer"]  # noqa: E731
             tester.spin_until(lambda: tester.status["predictor"].get("has_model") == "true", 120, "a model")
             waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
-            tester.stream(waypoints, 20.0)
-            tester.spin_until(lambda: int(trainer().get("updates", 0)) >= 1, 60, "an update")
+            _streamed_until(tester, waypoints, lambda: int(trainer().get("updates", 0)) >= 1, "update")
             tester.spin_for(3.0)  # the arm stands still: no update is under way after this
             before = snapshot_from_message(published[-1])
 
@@ -512,8 +534,7 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
                 30,
                 "the predictor to report the stale model",
             )
-            _, _, unanswered = tester.stream(waypoints, 20.0, settle=2.0)  # late answers count
-            assert unanswered == 0  # the predictor keeps serving its last snapshot
+            assert _answers_a_whole_stream(tester, waypoints)  # the predictor keeps serving its last snapshot
             received = int(tester.status["predictor"]["snapshots_received"])
 
             processes.append(start("trainer", checkpoint_path=str(checkpoint)))
@@ -557,8 +578,9 @@ def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts
             expected = "SCHED_FIFO 10" if _fifo_permitted(10) else "SCHED_OTHER nice 0"
             assert tester.status["predictor"]["scheduling"] == expected  # the predictor's executor thread
             waypoints = build_waypoints(config.trajectory, tester.robot.fk(np.array(config.q0))[0])
-            tester.stream(waypoints, 20.0)
-            tester.spin_until(lambda: count("updates") >= 1 and status()["trainer_pid"], 60, "an update")
+            _streamed_until(
+                tester, waypoints, lambda: count("updates") >= 1 and status()["trainer_pid"], "update"
+            )
             for i in range(10):  # fewer than min_batch pairs wait once the arm stands still: get some
                 tester.spin_for(1.5)
                 if count("waiting_pairs"):
@@ -575,8 +597,9 @@ def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts
             )
             assert count("trainer_faults") == 1 and "died" in status()["last_fault"]
             assert status()["gave_up"] == "false" and count("resent_pairs") == waiting
-            tester.stream(waypoints, 20.0)
-            tester.spin_until(lambda: count("updates") > updates, 60, "an update of the restarted trainer")
+            _streamed_until(
+                tester, waypoints, lambda: count("updates") > updates, "update of the restarted trainer"
+            )
             learned_before = count("updated_pairs")
 
             os.kill(count("trainer_pid"), signal.SIGKILL)
@@ -587,8 +610,7 @@ def test_the_trainer_node_restarts_its_killed_trainer_process_until_max_restarts
             assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
             assert count("waiting_pairs") == 0 and status()["trainer_pid"] == ""
             paused = count("paused_pairs")
-            _, _, unanswered = tester.stream(waypoints, 20.0, settle=2.0)  # late answers count
-            assert unanswered == 0  # the predictor keeps serving the last snapshot
+            assert _answers_a_whole_stream(tester, waypoints)  # the predictor keeps serving the last snapshot
             tester.spin_until(lambda: count("paused_pairs") > paused, 10, "pairs measured after giving up")
             assert count("learned_pairs") == count("updated_pairs") + count("unlearned_pairs")
             tester.destroy_node()

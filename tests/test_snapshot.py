@@ -93,6 +93,44 @@ def test_every_weighting_rule_equals_reference(rule, num_queries):
     assert_matches_reference(snapshot, models, centers, W, X, weighting=rule, **RULE_OPTIONS[rule])
 
 
+@pytest.mark.parametrize("num_queries", [1, 200])
+@pytest.mark.parametrize("kernel", ["rbf", "matern52"])
+def test_latent_weighting_equals_reference(kernel, num_queries):
+    models, centers, W = first(5, 2, kernel)
+    options = {"weighting": "precision", "weighting_variance": "latent"}
+    snapshot = PredictorSnapshot.from_models(models, centers, W, **options)
+    assert snapshot.weighting_variance == "latent"
+    X = queries(np.random.default_rng(num_queries), centers, num_queries)
+    assert_matches_reference(snapshot, models, centers, W, X, **options)
+
+
+def test_latent_weights_do_not_depend_on_the_models_noise():
+    """Only the mixture's variance moves with the noise variances under "latent"; under "predictive"
+    the mean moves too."""
+    models, centers, W = first(4, 2)
+    state = PredictorSnapshot.from_models(models, centers, W, weighting="precision").__getstate__()
+    arrays = {
+        "centers": centers,
+        "W": W,
+        "Z": [z[:m] for z, m in zip(state["_Z"], state["_num_inducing"])],
+        "woodbury_vector": [v[:m] for v, m in zip(state["_woodbury_vector"], state["_num_inducing"])],
+        "woodbury_inv": [a[:m, :m] for a, m in zip(state["_woodbury_inv"], state["_num_inducing"])],
+        "kernels": RBFKernels(state["_kern_variance"], state["_lengthscale"]),
+        "weighting": "precision",
+    }
+    X = queries(np.random.default_rng(3), centers, 50)
+    noises = (np.full(4, 1e-3), np.array([1e-3, 0.5, 1e-6, 0.02]))
+    latent = [
+        PredictorSnapshot(noise_variance=n, weighting_variance="latent", **arrays).predict(X) for n in noises
+    ]
+    predictive = [PredictorSnapshot(noise_variance=n, **arrays).predict(X) for n in noises]
+    np.testing.assert_allclose(latent[0][0], latent[1][0], rtol=1e-12, atol=1e-14)
+    assert not np.allclose(latent[0][1], latent[1][1])
+    assert not np.allclose(predictive[0][0], predictive[1][0])
+    with pytest.raises(ValueError, match="weighting_variance must be one of"):
+        PredictorSnapshot(noise_variance=noises[0], weighting_variance="noise", **arrays)
+
+
 @pytest.mark.parametrize("kernel", FALLBACK_KERNELS)
 @pytest.mark.parametrize("num_queries", [1, 300])
 def test_fallback_kernels_equal_reference(kernel, num_queries):

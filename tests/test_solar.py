@@ -282,8 +282,8 @@ def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_dist
     d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K]
     d2_gen = -2.0 * np.log(solar.w_gen)
     experts = [*solar.local_models, solar.base_model]
-    predictions = [model.predict(Xs) for model in experts]
-    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K + 1]
+    predictions = [model.predict(Xs, include_likelihood=False) for model in experts]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K + 1], of f: "latent"
     c = solar_module.LOCAL_PRECISION_SHARPNESS
     p = np.hstack([np.exp(-c * d2 / d2_gen), np.full((len(Xs), 1), np.exp(-c))]) / V
     p /= p.sum(axis=1, keepdims=True)
@@ -437,8 +437,8 @@ def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_
     Xs = np.linspace(-0.5, 4.5, 9)[:, None]
     d2 = (Xs - solar.centers.T) ** 2 * solar.W  # [N, K] squared W-distances, d = 1
     d2_gen = -2.0 * np.log(solar.w_gen)  # w_k = exp(-d_k^2 / 2) equals w_gen at d_gen
-    predictions = [model.predict(Xs) for model in solar.local_models]
-    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K]
+    predictions = [model.predict(Xs, include_likelihood=False) for model in solar.local_models]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K], of f: "latent"
     p = np.exp(-solar_module.LOCAL_PRECISION_SHARPNESS * d2 / d2_gen) / V
     p /= p.sum(axis=1, keepdims=True)
     expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
@@ -494,6 +494,7 @@ def test_predict_shapes_and_positive_variance():
         ({"restricted_radius": 0.0}, "restricted_radius must be positive or None"),
         ({"restricted_radius": float("nan")}, "restricted_radius must be positive or None"),
         ({"restricted_radius": "wide"}, "restricted_radius must be a number"),
+        ({"weighting_variance": "noise"}, r"weighting_variance must be one of \('predictive', 'latent'\)"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):
@@ -576,7 +577,7 @@ def test_repr_shows_the_settings_and_what_was_learned():
     assert repr(solar).endswith(f"; 1 local model(s) of [{X.shape[0]}] pairs, d=1, R={Y.shape[1]})")
     assert repr(solar.snapshot()) == (
         f"PredictorSnapshot(K=1 models + a fallback expert, M=[6, 6], d=1, R={Y.shape[1]}, "
-        "weighting='precision', numpy_only=True)"
+        "weighting='precision', weighting_variance='latent', numpy_only=True)"
     )
 
 

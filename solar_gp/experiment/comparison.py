@@ -20,6 +20,7 @@ from .records import RunRecord
 
 PAPER_METHOD = {
     "weighting": "paper",
+    "weighting_variance": "predictive",
     "new_model_seeding": "posterior",
     "w_gen": 0.975,
     "base_fallback": False,
@@ -29,7 +30,8 @@ PAPER_METHOD = {
     "min_new_pairs": 1,
     "inducing_refresh": 0.0,
 }
-"""SOLAR-GP's settings as the authors publish them: the mixture of eq. (17), a new local model seeded
+"""SOLAR-GP's settings as the authors publish them: the mixture of eq. (17) (by predictive variances,
+noise included, as their code weighs), a new local model seeded
 with the base model's posterior (their code), the w_gen of their launch file (the paper's Table I
 does not state one; its Fig. 6 found 0.8 best on Baxter, which opens no second model on our Table I
 paths), and none of the package's additions (no base model in the mixture, no output scaling, a new

@@ -179,18 +179,21 @@ class LazyOSGPR:
             return self._model.streaming_prior()
         return self.posterior.streaming_prior(self.Z)
 
-    def predict(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """``(mean [N, R], var [N, 1])`` at X [N, d], noise included, as ``OSGPR.predict`` gives them.
+    def predict(self, X, include_likelihood: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """``(mean [N, R], var [N, 1])`` at X [N, d], as ``OSGPR.predict`` gives them.
 
         GPy's prediction from the posterior, with a plain RBF kernel evaluated in numpy on the lean
         path, built or not (so building the model changes no prediction).
+
+        :param include_likelihood: whether ``var`` includes the noise variance (GPy's argument), or is
+            the variance of f alone.
         """
         rbf = self.rbf
         if rbf is None or not lean_path_enabled():
-            return self.model.predict(X)
+            return self.model.predict(X, include_likelihood=include_likelihood)
         X = as_matrix(X, "Xnew", columns=self.input_dim)
         mean, var = self.posterior._raw_predict(rbf, X, self.Z)
-        return mean, var + self.noise_variance
+        return mean, var + self.noise_variance if include_likelihood else var
 
     # ------------------------------------------------------------------ the next models
 

@@ -25,13 +25,29 @@ Rules (``WEIGHTING_RULES``):
 All rules are computed from ``log w_k`` with a log-sum-exp normalisation, so queries far from every
 center (where each ``w_k`` underflows to ``0``) still get well-defined weights. Models tied with the
 k-th largest are kept by the restricted rules.
+
+Which variance ``V_k`` the rules weigh by (``WEIGHTING_VARIANCES``):
+
+``"predictive"``
+    the variance of a new output, ``V_k = var_k f(x) + noise_k``: eq. (17) as published.
+``"latent"``
+    the variance of the function alone, ``V_k = var_k f(x)``: how well expert k knows f at x. The noise
+    of the data is the same whichever expert predicts; an expert's noise estimate says how much of its
+    data it did not explain, and one fitted to few pairs that set it too low gained weight everywhere
+    by it under ``"predictive"``.
+
+The mixture's own variance is that of the predictive densities either way (noise included).
 """
 
 import numpy as np
 
 from solar_gp.local.partition import log_proximity
+from solar_gp.validation import check_choice
 
 WEIGHTING_RULES = ("paper", "nearest", "top_k", "inverse_variance", "precision")
+
+WEIGHTING_VARIANCES = ("predictive", "latent")
+"""The variance the weighting rules weigh each expert by: of a new output, or of the function alone."""
 
 PUBLISHED_TOP_K = 3
 """Number of models the published code's ``"inverse_variance"`` rule combines."""
@@ -44,7 +60,8 @@ def mixture_weights(log_w, var, rule="paper", *, top_k=None):
     """Mixture weights of the local models for each query.
 
     :param log_w: log proximities ``log w_k`` of eq. (11), ``[N, K]``
-    :param var: predictive variance ``V_k`` of each model at each query (mean over outputs), ``[N, K]``
+    :param var: the variance ``V_k`` of each model at each query (mean over outputs; predictive or
+        latent, see the module docstring), ``[N, K]``
     :param rule: one of ``WEIGHTING_RULES`` (see the module docstring)
     :param top_k: number of models combined: required by ``"top_k"``, optional for
         ``"inverse_variance"`` (default ``PUBLISHED_TOP_K``), not accepted by the other rules
@@ -102,6 +119,7 @@ def mixture_predict(
     *,
     weighting="paper",
     top_k=None,
+    weighting_variance="predictive",
     output_scale=1.0,
     fallback=None,
     fallback_log_proximity=None,
@@ -111,12 +129,15 @@ def mixture_predict(
     This is the plain composition of GPy predictions, ``log_proximity``, ``mixture_weights`` and
     ``combine`` that :class:`~solar_gp.local.snapshot.PredictorSnapshot` reproduces quickly.
 
-    :param models: K GPy models with Gaussian likelihoods (``predict`` includes the noise variance)
+    :param models: K GPy models with Gaussian likelihoods, or :class:`~solar_gp.gp.lazy.LazyOSGPR`;
+        ``predict(X, include_likelihood=False)`` gives the variance of f, and the noise variance is
+        added to it
     :param centers: model centers, ``[K, d]``
     :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
     :param X: queries, ``[N, d]``
     :param weighting: one of ``WEIGHTING_RULES``
     :param top_k: see :func:`mixture_weights`
+    :param weighting_variance: one of ``WEIGHTING_VARIANCES``: what the rule weighs each model by
     :param output_scale: ``s``: the models predict ``y / s``; means are multiplied by ``s`` and
         variances by ``s**2`` before they are weighted
     :param fallback: one more model, an expert with no center whose log proximity is
@@ -131,11 +152,22 @@ def mixture_predict(
     if fallback is not None:
         log_w = np.hstack([log_w, np.full((log_w.shape[0], 1), _check_log_proximity(fallback_log_proximity))])
         models.append(fallback)
-    predictions = [m.predict(np.asarray(X, dtype=float)) for m in models]
+    check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
+    predictions = [m.predict(np.asarray(X, dtype=float), include_likelihood=False) for m in models]
     means = output_scale * np.stack([mu for mu, _ in predictions])  # [K, N, R]
-    variances = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
-    p = mixture_weights(log_w, variances.mean(axis=2).T, weighting, top_k=top_k)
+    latent = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
+    noise = output_scale**2 * np.array([_noise_variance(m) for m in models])  # [K]
+    variances = latent + noise[:, None, None]
+    weighed = latent if weighting_variance == "latent" else variances
+    p = mixture_weights(log_w, weighed.mean(axis=2).T, weighting, top_k=top_k)
     return combine(p, means, variances)
+
+
+def _noise_variance(model):
+    """The Gaussian noise variance of a GPy model or a :class:`~solar_gp.gp.lazy.LazyOSGPR`."""
+    if hasattr(model, "noise_variance"):
+        return model.noise_variance
+    return model.likelihood.variance.item()
 
 
 def _check_log_proximity(value):

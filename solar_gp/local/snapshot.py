@@ -9,9 +9,11 @@ For each local model k with inducing inputs ``Z_k`` the predictive moments at ``
 ``Posterior``::
 
     mu_k(x) = K(x, Z_k) woodbury_vector_k
-    v_k(x)  = max(k(x, x) - K(x, Z_k) woodbury_inv_k K(Z_k, x), VARIANCE_FLOOR) + noise_k
+    f_k(x)  = max(k(x, x) - K(x, Z_k) woodbury_inv_k K(Z_k, x), VARIANCE_FLOOR)
+    v_k(x)  = f_k(x) + noise_k
 
-which are then weighted by a rule of :mod:`solar_gp.local.mixture` and combined.
+which are then weighted by a rule of :mod:`solar_gp.local.mixture` (by ``v_k`` or by the latent
+``f_k``, the snapshot's ``weighting_variance``) and combined.
 """
 
 import threading
@@ -22,9 +24,16 @@ import numpy as np
 
 from solar_gp.gp.lazy import LazyOSGPR
 from solar_gp.gp.rbf import RBFParameters, is_plain_rbf
-from solar_gp.local.mixture import VARIANCE_FLOOR, _check_log_proximity, _moments, _weights, check_rule
+from solar_gp.local.mixture import (
+    VARIANCE_FLOOR,
+    WEIGHTING_VARIANCES,
+    _check_log_proximity,
+    _moments,
+    _weights,
+    check_rule,
+)
 from solar_gp.local.partition import _check_metric
-from solar_gp.validation import as_matrix
+from solar_gp.validation import as_matrix, check_choice
 
 _BLOCK_SIZE = 2**16
 """Queries are evaluated in blocks of about this many kernel values, so intermediates stay in cache."""
@@ -42,11 +51,12 @@ _STATE = (
     "_kernels",
     "_weighting",
     "_top_k",
+    "_weighting_variance",
     "_fallback_log_proximity",
 )
 """The pickled attributes."""
 
-_DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_Kxx_noise", "_floor_noise", "_scratch")
+_DERIVED = ("_log_map", "_log_offset", "_woodbury_stack", "_scratch")
 """Attributes rebuilt from the state: precomputed arrays and the per-thread scratch space."""
 
 
@@ -103,6 +113,8 @@ class PredictorSnapshot:
         :class:`RBFKernels` (all K as arrays)
     :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
     :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+    :param weighting_variance: one of :data:`~solar_gp.local.mixture.WEIGHTING_VARIANCES`: whether the
+        rule weighs each model by its predictive variance or by that of f alone
     :param fallback_log_proximity: None, or a finite number: then there is one model more than centers,
         the last, a fallback expert whose log proximity is this number at every query
     """
@@ -121,9 +133,11 @@ class PredictorSnapshot:
         *,
         weighting="paper",
         top_k=None,
+        weighting_variance="predictive",
         fallback_log_proximity=None,
     ):
         top_k = check_rule(weighting, top_k)
+        check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
         centers = as_matrix(centers, "centers", allow_empty=True)
         input_dim = centers.shape[1]
         if fallback_log_proximity is not None:
@@ -149,6 +163,7 @@ class PredictorSnapshot:
             "_kernels": None,
             "_weighting": weighting,
             "_top_k": top_k,
+            "_weighting_variance": weighting_variance,
             "_fallback_log_proximity": fallback_log_proximity,
         }
         if not isinstance(kernels, RBFKernels):
@@ -177,6 +192,7 @@ class PredictorSnapshot:
         *,
         weighting="paper",
         top_k=None,
+        weighting_variance="predictive",
         output_scale=1.0,
         fallback=None,
         fallback_log_proximity=None,
@@ -191,6 +207,7 @@ class PredictorSnapshot:
         :param W: the diagonal of the metric ``W`` of eq. (11), ``[d]``
         :param weighting: one of :data:`~solar_gp.local.mixture.WEIGHTING_RULES`
         :param top_k: see :func:`~solar_gp.local.mixture.mixture_weights`
+        :param weighting_variance: see the constructor
         :param output_scale: ``s``: the models predict ``y / s``; the snapshot predicts ``y``. Its
             kernels and noise variances are multiplied by ``s**2``, so ``K(x, Z)`` is too, and its
             Woodbury vectors divided by ``s`` and Woodbury matrices by ``s**2``: the mean is then
@@ -212,6 +229,7 @@ class PredictorSnapshot:
             kernels=[_scaled_kernel(m.kern, s2) for m in models],
             weighting=weighting,
             top_k=top_k,
+            weighting_variance=weighting_variance,
             fallback_log_proximity=None if fallback is None else fallback_log_proximity,
         )
 
@@ -235,13 +253,15 @@ class PredictorSnapshot:
             mean[block], var[block] = self._mixture(*self._local_predictions(X[block]))
         return mean, var
 
-    def _mixture(self, log_w, means, var):
+    def _mixture(self, log_w, means, latent):
         """Weights and mixture moments from ``_local_predictions``; ``(mean, var)``, each ``[N, R]``."""
-        p = _weights(log_w, var, self._weighting, self._top_k)  # [N, K]
+        var = latent + self._noise_variance  # [N, K]
+        weighed = latent if self._weighting_variance == "latent" else var
+        p = _weights(log_w, weighed, self._weighting, self._top_k)  # [N, K]
         return _moments(p, means, var[:, :, None])
 
     def _local_predictions(self, X):
-        """``log w`` ``[N, K]``, local means ``[N, K, R]`` and variances ``[N, K]`` at ``X`` ``[N, d]``."""
+        """``log w`` ``[N, K]``, local means ``[N, K, R]`` and latent variances ``[N, K]`` at X ``[N, d]``."""
         num_models, num_outputs = self._Z.shape[0], self._woodbury_vector.shape[2]
         log_values = self._log_map @ np.concatenate([X.T, X.T * X.T])  # [K + K M, N]
         log_values += self._log_offset[:, None]
@@ -252,7 +272,6 @@ class PredictorSnapshot:
             Kx, Kxx = self._kernel_values(X)
         out = self._woodbury_stack @ Kx  # [K, R + M, N]
         var = np.maximum(Kxx - np.vecdot(out[:, num_outputs:], Kx, axis=1), VARIANCE_FLOOR)  # [K, N]
-        var += self._noise_variance[:, None]
         return log_values[:num_models].T, out[:, :num_outputs].transpose(2, 0, 1), var.T
 
     def _local_predictions_one(self, x):
@@ -271,8 +290,8 @@ class PredictorSnapshot:
         np.exp(b.Kx, out=b.Kx)  # from log K(Z_k, x) to K(Z_k, x), [K, M]
         np.matmul(self._woodbury_stack, b.Kx_col, out=b.out)  # [K, R + M, 1]
         np.vecdot(b.WiKx, b.Kx, out=b.var)
-        np.subtract(self._Kxx_noise, b.var, out=b.var)
-        np.maximum(b.var, self._floor_noise, out=b.var)
+        np.subtract(self._kern_variance, b.var, out=b.var)
+        np.maximum(b.var, VARIANCE_FLOOR, out=b.var)
         return b.log_w, b.means, b.var_row
 
     def _kernel_values(self, X):
@@ -322,6 +341,11 @@ class PredictorSnapshot:
     def top_k(self):
         """The number of models the weighting rule combines, or ``None``."""
         return self._top_k
+
+    @property
+    def weighting_variance(self):
+        """What the rule weighs each model by: ``"predictive"`` or ``"latent"`` variance."""
+        return self._weighting_variance
 
     @property
     def numpy_only(self):
@@ -392,8 +416,6 @@ class PredictorSnapshot:
             "_woodbury_stack": np.concatenate([self._woodbury_vector, self._woodbury_inv], axis=2)
             .transpose(0, 2, 1)
             .copy(),
-            "_Kxx_noise": None if self._kernels is not None else self._kern_variance + self._noise_variance,
-            "_floor_noise": VARIANCE_FLOOR + self._noise_variance,
         }
         for value in derived.values():
             if value is not None:
@@ -407,6 +429,7 @@ class PredictorSnapshot:
         return (
             f"{type(self).__name__}(K={self.num_models} models{fallback}, M={self._num_inducing.tolist()}, "
             f"d={self.input_dim}, R={self.output_dim}, weighting={self._weighting!r}{top_k}, "
+            f"weighting_variance={self._weighting_variance!r}, "
             f"numpy_only={self.numpy_only})"
         )
 

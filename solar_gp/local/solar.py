@@ -26,7 +26,7 @@ from .inducing import (
     region_box,
     within_generation_distance,
 )
-from .mixture import WEIGHTING_RULES, check_rule, mixture_predict
+from .mixture import WEIGHTING_RULES, WEIGHTING_VARIANCES, check_rule, mixture_predict
 from .partition import CAP_POLICIES, DROPPED, UNOPENED, Partition
 from .snapshot import PredictorSnapshot
 
@@ -80,6 +80,10 @@ class SolarGP:
         ``p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from center k, that is
         ``w_k^g / V_k`` with ``g = c / (-log w_gen)``, ``c = LOCAL_PRECISION_SHARPNESS``.
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
+    :param weighting_variance: the variance ``V_k`` the rule weighs each model by: ``"latent"``, of the
+        function alone (the noise of the data is the same whichever model predicts), or
+        ``"predictive"``, of a new output, noise included (eq. 17 as published). See
+        :mod:`solar_gp.local.mixture`.
     :param max_models: cap on the number of local models, None for none. With a cap reached, a pair that
         would open a model goes to the nearest one (``on_cap="nearest"``), or is left out of every local
         model with a logged warning and counted in :attr:`num_dropped` (``on_cap="drop"``, the published
@@ -137,6 +141,7 @@ class SolarGP:
         kernel=None,
         weighting: str = "local_precision",
         top_k: int | None = None,
+        weighting_variance: str = "latent",
         max_models: int | None = None,
         on_cap: str = "nearest",
         base_inducing: int | None = None,
@@ -177,6 +182,7 @@ class SolarGP:
             check_rule(weighting, top_k)
         else:
             raise ValueError(f"unknown weighting rule {weighting!r}; valid rules are {SOLAR_WEIGHTING_RULES}")
+        check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
         if max_models is not None:
             as_count(max_models, "max_models")
         check_choice(on_cap, "on_cap", CAP_POLICIES)
@@ -207,6 +213,7 @@ class SolarGP:
         self.kernel = kernel
         self.weighting = weighting
         self.top_k = top_k
+        self.weighting_variance = weighting_variance
         self.max_models = max_models
         self.on_cap = on_cap
         self.new_model_seeding = new_model_seeding
@@ -467,7 +474,12 @@ class SolarGP:
         (``-c rho^2`` under ``"local_precision"``, ``rho = fallback_distance``).
         """
         rule, gain = self._mixture_rule()
-        options = {"weighting": rule, "top_k": self.top_k, "output_scale": state.output_scale}
+        options = {
+            "weighting": rule,
+            "top_k": self.top_k,
+            "weighting_variance": self.weighting_variance,
+            "output_scale": state.output_scale,
+        }
         if self.base_fallback and self.w_gen > 0.0:
             options.update(
                 fallback=state.base,
