@@ -182,45 +182,43 @@ def sparse_gp(rng, offset, num_outputs=2):
     return GPy.models.SparseGPRegression(X, Y, GPy.kern.RBF(2, ARD=True), Z=X[:5].copy())
 
 
-def test_mixture_predict_composes_local_predictions():
-    rng = np.random.default_rng(4)
-    models, centers, W = (
-        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)],
-        np.array([[0.0, 0.0], [2.0, 2.0]]),
-        np.ones(2),
-    )
-    X = rng.normal(size=(6, 2)) + 1.0
-    mean, var = mixture_predict(models, centers, W, X, weighting="precision")
-    local = [m.predict(X) for m in models]  # means [N, R], variances [N, 1]
-    p = normalised_rows(np.exp(log_proximity(X, centers, W)) / np.hstack([v for _, v in local]))
-    mu = np.stack([m for m, _ in local])
-    v = np.stack([np.broadcast_to(v, m.shape) for m, v in local])
-    expected_mean = np.einsum("nk,knr->nr", p, mu)
-    np.testing.assert_allclose(mean, expected_mean, rtol=1e-12)
-    np.testing.assert_allclose(var, np.einsum("nk,knr->nr", p, v + mu**2) - expected_mean**2, rtol=1e-9)
-
-
-def test_mixture_predict_weighs_by_the_latent_variance_when_asked():
-    """Under "latent" the rule sees each model's variance of f; the mixture's variance keeps the noise."""
-    rng = np.random.default_rng(4)
-    models, centers, W = (
-        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)],
-        np.array([[0.0, 0.0], [2.0, 2.0]]),
-        np.ones(2),
-    )
+def two_experts(rng):
+    """Two sparse GPs about (0, 0) and (2, 2), the second with a larger noise variance; their centers, W."""
+    models = [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0)]
     models[1].likelihood.variance = 0.3  # a model that leaves more of its data unexplained
+    return models, np.array([[0.0, 0.0], [2.0, 2.0]]), np.ones(2)
+
+
+@pytest.mark.parametrize("weighting_variance", ["predictive", "latent"])
+def test_mixture_predict_composes_local_predictions(weighting_variance):
+    """The rule weighs each model by its predictive variance, or by its variance of f under "latent";
+    the mixture's variance is made of the predictive variances either way."""
+    rng = np.random.default_rng(4)
+    models, centers, W = two_experts(rng)
     X = rng.normal(size=(6, 2)) + 1.0
-    mean, var = mixture_predict(models, centers, W, X, weighting="precision", weighting_variance="latent")
-    latent = [m.predict(X, include_likelihood=False) for m in models]
-    p = normalised_rows(np.exp(log_proximity(X, centers, W)) / np.hstack([v for _, v in latent]))
+    mean, var = mixture_predict(
+        models, centers, W, X, weighting="precision", weighting_variance=weighting_variance
+    )
+    latent = [m.predict(X, include_likelihood=False) for m in models]  # means [N, R], variances [N, 1]
     mu = np.stack([m for m, _ in latent])
-    noise = [m.likelihood.variance.item() for m in models]
-    v = np.stack([np.broadcast_to(v + s2, mu[0].shape) for s2, (_, v) in zip(noise, latent)])
+    f = np.stack([np.broadcast_to(v, m.shape) for m, v in latent])
+    v = f + np.array([m.likelihood.variance.item() for m in models])[:, None, None]
+    weighed = (f if weighting_variance == "latent" else v).mean(axis=2).T
+    p = normalised_rows(np.exp(log_proximity(X, centers, W)) / weighed)
     expected_mean = np.einsum("nk,knr->nr", p, mu)
     np.testing.assert_allclose(mean, expected_mean, rtol=1e-12)
     np.testing.assert_allclose(var, np.einsum("nk,knr->nr", p, v + mu**2) - expected_mean**2, rtol=1e-9)
+
+
+def test_the_weighting_variance_changes_the_mixture_and_is_checked():
+    rng = np.random.default_rng(4)
+    models, centers, W = two_experts(rng)
+    X = rng.normal(size=(6, 2)) + 1.0
+    latent_mean, _ = mixture_predict(
+        models, centers, W, X, weighting="precision", weighting_variance="latent"
+    )
     predictive_mean, _ = mixture_predict(models, centers, W, X, weighting="precision")
-    assert not np.allclose(predictive_mean, mean, rtol=1e-6, atol=0)
+    assert not np.allclose(predictive_mean, latent_mean, rtol=1e-6, atol=0)
     with pytest.raises(ValueError, match=r"weighting_variance must be one of \('predictive', 'latent'\)"):
         mixture_predict(models, centers, W, X, weighting_variance="noise")
 
