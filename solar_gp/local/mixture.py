@@ -145,6 +145,7 @@ def mixture_predict(
     :param fallback_log_proximity: a finite number, required with ``fallback``
     :returns: ``(mean, var)``, each ``[N, R]``
     """
+    check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
     log_w = log_proximity(X, centers, W)  # [N, K]
     if log_w.shape[1] != len(models):
         raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centers")
@@ -152,7 +153,6 @@ def mixture_predict(
     if fallback is not None:
         log_w = np.hstack([log_w, np.full((log_w.shape[0], 1), _check_log_proximity(fallback_log_proximity))])
         models.append(fallback)
-    check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
     predictions = [m.predict(np.asarray(X, dtype=float), include_likelihood=False) for m in models]
     means = output_scale * np.stack([mu for mu, _ in predictions])  # [K, N, R]
     latent = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
