@@ -33,8 +33,8 @@ Which variance ``V_k`` the rules weigh by (``WEIGHTING_VARIANCES``):
 ``"latent"``
     the variance of the function alone, ``V_k = var_k f(x)``: how well expert k knows f at x. The noise
     of the data is the same whichever expert predicts; an expert's noise estimate says how much of its
-    data it did not explain, and one fitted to few pairs that set it too low gained weight everywhere
-    by it under ``"predictive"``.
+    data it did not explain, and one fitted to few pairs that set it too low gained weight in its
+    region by it under ``"predictive"``.
 
 The mixture's own variance is that of the predictive densities either way (noise included).
 """
