@@ -108,16 +108,8 @@ def test_latent_weights_do_not_depend_on_the_models_noise():
     """Only the mixture's variance moves with the noise variances under "latent"; under "predictive"
     the mean moves too."""
     models, centers, W = first(4, 2)
-    state = PredictorSnapshot.from_models(models, centers, W, weighting="precision").__getstate__()
-    arrays = {
-        "centers": centers,
-        "W": W,
-        "Z": [z[:m] for z, m in zip(state["_Z"], state["_num_inducing"])],
-        "woodbury_vector": [v[:m] for v, m in zip(state["_woodbury_vector"], state["_num_inducing"])],
-        "woodbury_inv": [a[:m, :m] for a, m in zip(state["_woodbury_inv"], state["_num_inducing"])],
-        "kernels": RBFKernels(state["_kern_variance"], state["_lengthscale"]),
-        "weighting": "precision",
-    }
+    arrays = {**rbf_arrays(models), "centers": centers, "W": W, "weighting": "precision"}
+    del arrays["noise_variance"]
     X = queries(np.random.default_rng(3), centers, 50)
     noises = (np.full(4, 1e-3), np.array([1e-3, 0.5, 1e-6, 0.02]))
     latent = [
