@@ -41,7 +41,7 @@ def test_cholesky_solves_and_logdet():
     rhs = rng.standard_normal((5, 3))
     np.testing.assert_allclose(L @ L.T, K, atol=1e-12)
     np.testing.assert_allclose(linalg.cho_solve(L, rhs), np.linalg.solve(K, rhs), atol=1e-12)
-    np.testing.assert_allclose(linalg.cho_inverse(L), np.linalg.inv(K), atol=1e-12)
+    np.testing.assert_allclose(linalg.inverse_lower(L), np.linalg.inv(L), atol=1e-12)
     np.testing.assert_allclose(linalg.solve_lower_transpose(L, rhs), np.linalg.solve(L.T, rhs), atol=1e-12)
     assert linalg.logdet_from_cholesky(L) == pytest.approx(np.linalg.slogdet(K)[1], abs=1e-12)
 
@@ -51,13 +51,14 @@ def test_cholesky_failure_names_the_matrix():
         linalg.cholesky(np.array([[1.0, 2.0], [2.0, 1.0]]), "my matrix")
 
 
-def test_factor_is_lower_triangular_and_inverse_symmetric():
+def test_factor_and_its_inverse_are_lower_triangular():
     rng = np.random.default_rng(1)
     B = rng.standard_normal((6, 6))
     L = linalg.cholesky(B @ B.T + 6 * np.eye(6))
     assert np.all(np.triu(L, 1) == 0.0)
-    inverse = linalg.cho_inverse(L)
-    assert np.array_equal(inverse, inverse.T)
+    L_inv = linalg.inverse_lower(L)
+    assert np.all(np.triu(L_inv, 1) == 0.0)
+    np.testing.assert_allclose(L_inv @ L, np.eye(6), atol=1e-12)
 
 
 def test_solves_accept_empty_blocks_and_non_contiguous_input():
@@ -65,7 +66,7 @@ def test_solves_accept_empty_blocks_and_non_contiguous_input():
     L = linalg.cholesky(np.diag([1.0, 4.0, 9.0]))
     assert linalg.solve_lower(L, np.zeros((3, 0))).shape == (3, 0)
     assert linalg.solve_lower(np.zeros((0, 0)), np.zeros((0, 2))).shape == (0, 2)
-    assert linalg.cho_inverse(np.zeros((0, 0))).shape == (0, 0)
+    assert linalg.inverse_lower(np.zeros((0, 0))).shape == (0, 0)
     rhs = rng.standard_normal((4, 3))[::-1].T[:, :2]  # a strided, transposed view: [3, 2]
     np.testing.assert_allclose(linalg.solve_lower(L, rhs), rhs / np.array([[1.0], [2.0], [3.0]]))
 

@@ -229,8 +229,10 @@ def evaluate_bound(
         log_marginal += -0.5 * R * (float((prior.Delta * Kaa).sum()) - float(old_whitened.trace()))
         log_marginal += prior.constant
 
-    Kbb_inv = linalg.cho_inverse(Lb)  # [M_b, M_b]
-    T_inv = linalg.cho_inverse(Lb @ LD)  # [M_b, M_b]  Lb LD is the Cholesky factor of T
+    Lb_inv = linalg.inverse_lower(Lb)  # [M_b, M_b]
+    T_chol_inv = linalg.solve_lower(LD, Lb_inv)  # [M_b, M_b]  (Lb LD)^-1: Lb LD is the Cholesky factor of T
+    Kbb_inv = Lb_inv.T @ Lb_inv  # [M_b, M_b]
+    T_inv = T_chol_inv.T @ T_chol_inv  # [M_b, M_b]
     Delta_next = linalg.symmetrize(
         linalg.solve_lower_transpose(Lb, linalg.solve_lower_transpose(Lb, Phi_whitened).T)
     )  # [M_b, M_b]  Kbb^-1 Phi Kbb^-1

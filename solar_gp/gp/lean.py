@@ -30,7 +30,7 @@ from GPy.inference.optimization.optimization import Optimizer
 from paramz.transformations import __fixed__ as FIXED
 
 from .inference import Bound, StreamingPosterior, StreamingVFE, evaluate_bound, gradient_dict
-from .rbf import is_plain_rbf, rbf, rbf_gradients
+from .rbf import SquaredDifferences, is_plain_rbf, rbf, rbf_gradients
 from .streaming import StreamingPrior
 
 _enabled = True
@@ -92,11 +92,22 @@ def lean_path_unsupported(model) -> str | None:
     return None
 
 
-def stacked_inputs(X: np.ndarray, prior: StreamingPrior | None) -> np.ndarray:
-    """[M_a + N, d] the old inducing inputs above the batch X [N, d]: the columns of ``[Kba, Kbf]``."""
-    if prior is None or prior.num_inducing == 0:
-        return np.vstack([X[:0], X])
-    return np.vstack([prior.Z, X])
+class FixedInputs(NamedTuple):
+    """What stays fixed in a bound's kernel matrices while an optimiser moves Z and the hyperparameters.
+
+    ``columns`` [M_a + N, d] are the inputs of ``K(Z, columns) = [Kba, Kbf]``: the old inducing inputs
+    above the batch X; ``old`` the old inducing inputs' squared differences (None without any).
+    """
+
+    columns: np.ndarray
+    old: SquaredDifferences | None
+
+    @classmethod
+    def of(cls, X: np.ndarray, prior: StreamingPrior | None) -> FixedInputs:
+        """The fixed inputs of a bound on batch X [N, d] with the old posterior ``prior``."""
+        if prior is None or prior.num_inducing == 0:
+            return cls(np.vstack([X[:0], X]), None)
+        return cls(np.vstack([prior.Z, X]), SquaredDifferences(prior.Z))
 
 
 def evaluate_rbf_bound(
@@ -108,45 +119,42 @@ def evaluate_rbf_bound(
     noise_variance: float,
     prior: StreamingPrior | None,
     *,
-    others: np.ndarray | None = None,
+    fixed: FixedInputs | None = None,
 ) -> tuple[Bound, float, np.ndarray, np.ndarray]:
     """The bound with an RBF kernel evaluated in numpy, and its gradients with respect to the kernel.
+
+    One kernel product gives ``K(Z, [Z; Z_a; X]) = [Kbb, Kba, Kbf]`` and one gradient call takes all
+    three back; ``Kaa`` comes from the old inducing inputs' squared differences.
 
     :param X: [N, d] inputs, Y [N, R] outputs, Z [M_b, d] inducing inputs.
     :param variance: the RBF variance; ``lengthscale`` [d] (ARD) or [1].
     :param noise_variance: the Gaussian noise variance.
     :param prior: the old posterior, or None for the first batch.
-    :param others: [M_a + N, d] ``stacked_inputs(X, prior)``, when the caller keeps it.
+    :param fixed: ``FixedInputs.of(X, prior)``, when the caller keeps it.
     :returns: ``(bound, dL/dvariance, dL/dlengthscale, dL/dZ [M_b, d])``.
     """
-    has_old = prior is not None and prior.num_inducing > 0
-    Z_a = prior.Z if has_old else X[:0]
-    others = stacked_inputs(X, prior) if others is None else others  # K(Z, others) = [Kba, Kbf]
-    M_a = Z_a.shape[0]
-    Kbb = rbf(Z, None, variance, lengthscale)
-    K_others = rbf(Z, others, variance, lengthscale)  # [M_b, M_a + N]
-    Kaa = rbf(Z_a, None, variance, lengthscale) if has_old else None
+    fixed = FixedInputs.of(X, prior) if fixed is None else fixed
+    M_b, M_a = Z.shape[0], fixed.columns.shape[0] - X.shape[0]
+    columns = np.vstack([Z, fixed.columns])
+    K = rbf(Z, columns, variance, lengthscale, num_self=M_b)  # [M_b, M_b + M_a + N]
+    Kaa = fixed.old.K(variance, lengthscale) if fixed.old is not None else None
     bound = evaluate_bound(
         Y,
         noise_variance,
-        Kbb,
-        K_others[:, M_a:],
+        K[:, :M_b],
+        K[:, M_b + M_a :],
         np.full(X.shape[0], variance),
         prior=prior,
-        Kba=K_others[:, :M_a],
+        Kba=K[:, M_b : M_b + M_a],
         Kaa=Kaa,
     )
-    dvariance, dlengthscale, dZ = rbf_gradients(bound.dL_dKbb, Kbb, Z, Z, variance, lengthscale)
-    dZ = 2.0 * dZ  # K(Z, Z) depends on Z through both arguments, and dL/dKbb is symmetric
-    dL_dK_others = np.hstack([bound.dL_dKba, bound.dL_dKbf])
-    others_gradients = rbf_gradients(dL_dK_others, K_others, Z, others, variance, lengthscale)
-    dvariance += others_gradients[0] + float(np.sum(bound.dL_dKdiag))
-    dlengthscale = dlengthscale + others_gradients[1]
-    dZ += others_gradients[2]
-    if has_old:
-        old_gradients = rbf_gradients(bound.dL_dKaa, Kaa, Z_a, Z_a, variance, lengthscale, inputs=False)
-        dvariance += old_gradients[0]
-        dlengthscale = dlengthscale + old_gradients[1]
+    dL_dK = np.hstack([bound.dL_dKbb, bound.dL_dKba, bound.dL_dKbf])
+    dvariance, dlengthscale, dZ = rbf_gradients(dL_dK, K, Z, columns, variance, lengthscale, num_self=M_b)
+    dvariance += float(np.sum(bound.dL_dKdiag))
+    if fixed.old is not None:
+        old_dvariance, old_dlengthscale = fixed.old.gradients(bound.dL_dKaa, Kaa, variance, lengthscale)
+        dvariance += old_dvariance
+        dlengthscale = dlengthscale + old_dlengthscale
     return bound, dvariance, dlengthscale, dZ
 
 
@@ -220,7 +228,7 @@ class LeanObjective:
         last_gradient: np.ndarray | None = None,
     ):
         self._X, self._Y, self._prior = X, Y, prior
-        self._others = stacked_inputs(X, prior)  # the same at every evaluation
+        self._fixed = FixedInputs.of(X, prior)  # the same at every evaluation
         self._layout = layout
         self._start = np.array(parameters, dtype=float)  # [P]
         self._free = np.ones(layout.size, dtype=bool)
@@ -290,7 +298,7 @@ class LeanObjective:
             parameters[layout.lengthscale],
             parameters[layout.noise],
             self._prior,
-            others=self._others,
+            fixed=self._fixed,
         )
         gradient = np.empty_like(parameters)
         gradient[layout.Z] = dZ.ravel()

@@ -150,19 +150,12 @@ def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return solve_lower_transpose(L, solve_lower(L, B))
 
 
-def cho_inverse(L: np.ndarray) -> np.ndarray:
-    """``(L L')^-1`` as a symmetric [M, M] matrix, from the lower Cholesky factor L (for gradients only).
+def inverse_lower(L: np.ndarray) -> np.ndarray:
+    """``L^-1`` [M, M] for lower-triangular L [M, M] (for gradients only).
 
-    :param L: [M, M] lower triangular with zeros above the diagonal (as :func:`cholesky` returns it).
+    A triangular solve against the identity: at a few dozen rows it costs less than LAPACK's dtrtri.
     """
-    if L.shape[0] == 0:
-        return np.zeros((0, 0))
-    lower, info = lapack.dpotri(L, lower=1)  # the lower triangle; above it, L's zeros are kept
-    if info != 0:
-        raise np.linalg.LinAlgError(f"inverse from Cholesky factor failed: LAPACK dpotri info {info}")
-    inverse = lower + lower.T
-    inverse.flat[:: L.shape[0] + 1] *= 0.5
-    return inverse
+    return solve_lower(L, np.eye(L.shape[0]))
 
 
 def logdet_from_cholesky(L: np.ndarray) -> float:

@@ -25,11 +25,16 @@ def is_plain_rbf(kern, input_dim: int) -> bool:
     )
 
 
-def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.ndarray) -> np.ndarray:
+def rbf(
+    X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.ndarray, *, num_self: int = 0
+) -> np.ndarray:
     """``K(X1, X2)`` [N1, N2] for X1 [N1, d], X2 [N2, d] (None: ``K(X1, X1)``), lengthscale [d] or [1].
 
     Squared distances as GPy computes them: by expanding the square, clipped at zero, and exactly
     zero on the diagonal of ``K(X1, X1)``.
+
+    :param num_self: N1 when the first N1 rows of X2 are X1 itself: ``K(X1, [X1; X2'])`` in one
+        product, its first block's diagonal exactly the variance as with X2 None. 0 otherwise.
     """
     A = X1 / lengthscale
     A_norms = (A**2).sum(1)
@@ -41,6 +46,8 @@ def rbf(X1: np.ndarray, X2: np.ndarray | None, variance: float, lengthscale: np.
     squared_distance = A_norms[:, None] + B_norms[None, :] - 2.0 * A @ B.T
     if X2 is None:
         np.fill_diagonal(squared_distance, 0.0)
+    elif num_self:
+        np.fill_diagonal(squared_distance[:, :num_self], 0.0)
     np.maximum(squared_distance, 0.0, out=squared_distance)
     return variance * np.exp(-0.5 * squared_distance)
 
@@ -54,12 +61,16 @@ def rbf_gradients(
     lengthscale: np.ndarray,
     *,
     inputs: bool = True,
+    num_self: int = 0,
 ) -> tuple[float, np.ndarray, np.ndarray | None]:
     """``(dL/dvariance, dL/dlengthscale, dL/dX1)`` of ``L(K)`` through ``K = K(X1, X2)`` (X2 held fixed).
 
     :param dL_dK: [N1, N2] the gradient of L with respect to the matrix K.
     :param K: [N1, N2] ``rbf(X1, X2, variance, lengthscale)``.
     :param inputs: whether to compute ``dL/dX1`` (None in its place otherwise, for fixed inputs).
+    :param num_self: N1 when the first N1 rows of X2 are X1 itself (``rbf(..., num_self=N1)``'s K) and
+        dL_dK's first [N1, N1] block is symmetric: ``dL/dX1`` then includes that block's dependence on
+        X1 through its second argument. 0: X2 is held fixed.
     :returns: a float, an array shaped like ``lengthscale`` and [N1, d]. For a symmetric ``K(X, X)``
         with a symmetric dL_dK, the gradient with respect to X is twice the returned ``dL/dX1``.
     """
@@ -71,8 +82,45 @@ def rbf_gradients(
         dL_dlengthscale = squared_differences.sum(keepdims=True) / lengthscale**3
     else:
         dL_dlengthscale = squared_differences / lengthscale**3
-    dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2 if inputs else None
+    dL_dX1 = None
+    if inputs:
+        if num_self:
+            G_self = G[:, :num_self]  # symmetric: its second argument's share equals its first's
+            row_sums = row_sums + G_self.sum(1)
+            G_X2 = G_X2 + G_self @ X1
+        dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
     return float(G.sum()) / variance, dL_dlengthscale, dL_dX1
+
+
+class SquaredDifferences:
+    """The per-dimension squared differences of inputs held fixed: their RBF matrix at any hyperparameters.
+
+    For the old inducing inputs of a streaming bound, which stay where they are while an optimiser
+    changes the lengthscales: their distances are computed once, as direct differences.
+
+    :param X: [N, d] the fixed inputs.
+    """
+
+    def __init__(self, X: np.ndarray):
+        N, d = X.shape
+        self._differences = ((X[:, None, :] - X[None, :, :]) ** 2).reshape(N * N, d)  # [N^2, d]
+        self.num_inputs = N
+
+    def K(self, variance: float, lengthscale: np.ndarray) -> np.ndarray:
+        """[N, N] ``rbf(X, None, variance, lengthscale)``, with lengthscale [d] or [1]."""
+        weights = np.broadcast_to(lengthscale**-2.0, (self._differences.shape[1],))
+        squared_distance = (self._differences @ weights).reshape(self.num_inputs, self.num_inputs)
+        return variance * np.exp(-0.5 * squared_distance)
+
+    def gradients(
+        self, dL_dK: np.ndarray, K: np.ndarray, variance: float, lengthscale: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """``(dL/dvariance, dL/dlengthscale)`` of ``L(K)`` through ``K = self.K(variance, lengthscale)``."""
+        G = dL_dK * K
+        squared_differences = G.ravel() @ self._differences  # [d]
+        if lengthscale.size == 1:
+            return float(G.sum()) / variance, squared_differences.sum(keepdims=True) / lengthscale**3
+        return float(G.sum()) / variance, squared_differences / lengthscale**3
 
 
 class RBFParameters(NamedTuple):
