@@ -15,8 +15,11 @@ from the base posterior, its hyperparameters learned at once and its noise the b
 any pair, no output scaling, no fallback expert, no inducing inputs refreshed, the mixture weighed by
 predictive variances). The checkouts
 alternate, ``--repeats`` times each, and each update's time is the least over the repeats. Prints,
-per case, the updates, the local models at the end of each checkout's replay and the median update of
-each and their ratio. See docs/training.md.
+per case, the updates, the local models at the end of each checkout's replay, the median update of
+each and their ratio, and the median cost per model trained (an update's time over the L-BFGS-B
+minimisations it ran, counted in both checkouts at ``scipy.optimize.fmin_l_bfgs_b``), which compares
+the training paths where rounding has taken the two replays to different numbers of local models.
+See docs/training.md.
 """
 
 from __future__ import annotations
@@ -84,21 +87,32 @@ def replay(batches: Path, settings: dict) -> dict:
     import gc
     import time
 
+    import scipy.optimize
+
     from solar_gp import SolarGP
 
     data = np.load(batches)
     pairs = [(data[f"X{i}"], data[f"Y{i}"]) for i in range(len(data.files) // 2)]
     model = SolarGP(**settings)
     model.initialize(*pairs[0])
-    seconds = []
+    lbfgsb, calls = scipy.optimize.fmin_l_bfgs_b, []
+
+    def counted(*args, **kwargs):
+        calls.append(None)
+        return lbfgsb(*args, **kwargs)
+
+    scipy.optimize.fmin_l_bfgs_b = counted  # both checkouts' models (GPy's optimiser too) call it
+    seconds, minimizations = [], []
     for X, Y in pairs[1:]:
+        calls.clear()
         gc.collect()
         gc.disable()
         start = time.thread_time()
         model.update(X, Y)
         seconds.append(time.thread_time() - start)
         gc.enable()
-    return {"seconds": seconds, "num_models": model.num_models}
+        minimizations.append(len(calls))
+    return {"seconds": seconds, "minimizations": minimizations, "num_models": model.num_models}
 
 
 def run_in(tree: Path, batches: Path, settings: dict) -> dict:
@@ -135,8 +149,13 @@ def main():
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
     print(f"SolarGP updates, median CPU [ms]: {args.other} against this tree ({ROOT}), seed {args.seed}")
-    print(f"{'case':>10s} {'updates':>7s} {'models':>11s} {'other':>8s} {'this':>8s} {'ratio':>6s}")
+    print(f"{'':>26s} {'update':>22s} {'per model trained':>24s}")
+    print(
+        f"{'case':>10s} {'updates':>7s} {'models':>7s} {'other':>8s} {'this':>8s} {'ratio':>6s}"
+        f" {'other':>8s} {'this':>8s} {'ratio':>6s}"
+    )
     pooled = {"other": [], "this": []}
+    pooled_per_model = {"other": [], "this": []}
     with tempfile.TemporaryDirectory() as scratch:
         for config in args.configs:
             batches = Path(scratch) / f"{config.stem}.npz"
@@ -149,16 +168,25 @@ def main():
                     settings = case["settings"] if side == "other" else {**case["settings"], **SAME_ALGORITHM}
                     runs[side].append(run_in(tree, batches, settings))
             least = {side: np.min([r["seconds"] for r in runs[side]], axis=0) for side in runs}
+            per_model = {side: least[side] / np.maximum(runs[side][0]["minimizations"], 1) for side in runs}
             models = "/".join(str(runs[side][0]["num_models"]) for side in ("other", "this"))
             medians = {side: float(np.median(least[side])) * 1e3 for side in least}
+            model_medians = {side: float(np.median(per_model[side])) * 1e3 for side in per_model}
             for side in pooled:
                 pooled[side].extend(least[side])
+                pooled_per_model[side].extend(per_model[side])
             print(
-                f"{case['name']:>10s} {case['num_updates']:7d} {models:>11s} {medians['other']:8.2f} "
-                f"{medians['this']:8.2f} {medians['other'] / medians['this']:6.2f}"
+                f"{case['name']:>10s} {case['num_updates']:7d} {models:>7s} {medians['other']:8.2f} "
+                f"{medians['this']:8.2f} {medians['other'] / medians['this']:6.2f} "
+                f"{model_medians['other']:8.2f} {model_medians['this']:8.2f} "
+                f"{model_medians['other'] / model_medians['this']:6.2f}"
             )
     other, this = (float(np.median(pooled[side])) * 1e3 for side in ("other", "this"))
-    print(f"{'all':>10s} {len(pooled['this']):7d} {'':>11s} {other:8.2f} {this:8.2f} {other / this:6.2f}")
+    other_model, this_model = (float(np.median(pooled_per_model[side])) * 1e3 for side in ("other", "this"))
+    print(
+        f"{'all':>10s} {len(pooled['this']):7d} {'':>7s} {other:8.2f} {this:8.2f} {other / this:6.2f} "
+        f"{other_model:8.2f} {this_model:8.2f} {other_model / this_model:6.2f}"
+    )
 
 
 if __name__ == "__main__":

@@ -60,14 +60,12 @@ def rbf_gradients(
     variance: float,
     lengthscale: np.ndarray,
     *,
-    inputs: bool = True,
     num_self: int = 0,
-) -> tuple[float, np.ndarray, np.ndarray | None]:
-    """``(dL/dvariance, dL/dlengthscale, dL/dX1)`` of ``L(K)`` through ``K = K(X1, X2)`` (X2 held fixed).
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(dL/dvariance, dL/dlengthscale, dL/dX1)`` of ``L(K)`` through ``K = K(X1, X2)``, X2 held fixed.
 
     :param dL_dK: [N1, N2] the gradient of L with respect to the matrix K.
     :param K: [N1, N2] ``rbf(X1, X2, variance, lengthscale)``.
-    :param inputs: whether to compute ``dL/dX1`` (None in its place otherwise, for fixed inputs).
     :param num_self: N1 when the first N1 rows of X2 are X1 itself (``rbf(..., num_self=N1)``'s K) and
         dL_dK's first [N1, N1] block is symmetric: ``dL/dX1`` then includes that block's dependence on
         X1 through its second argument. 0: X2 is held fixed.
@@ -82,13 +80,11 @@ def rbf_gradients(
         dL_dlengthscale = squared_differences.sum(keepdims=True) / lengthscale**3
     else:
         dL_dlengthscale = squared_differences / lengthscale**3
-    dL_dX1 = None
-    if inputs:
-        if num_self:
-            G_self = G[:, :num_self]  # symmetric: its second argument's share equals its first's
-            row_sums = row_sums + G_self.sum(1)
-            G_X2 = G_X2 + G_self @ X1
-        dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
+    if num_self:
+        G_self = G[:, :num_self]  # symmetric: its second argument's share equals its first's
+        row_sums = row_sums + G_self.sum(1)
+        G_X2 = G_X2 + G_self @ X1
+    dL_dX1 = -(row_sums[:, None] * X1 - G_X2) / lengthscale**2
     return float(G.sum()) / variance, dL_dlengthscale, dL_dX1
 
 
