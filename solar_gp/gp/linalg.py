@@ -151,9 +151,10 @@ def cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def inverse_lower(L: np.ndarray) -> np.ndarray:
-    """``L^-1`` [M, M] for lower-triangular L [M, M] (for gradients only).
+    """``L^-1`` [M, M] for lower-triangular L [M, M], by a triangular solve against the identity.
 
-    A triangular solve against the identity: at a few dozen rows it costs less than LAPACK's dtrtri.
+    For gradients only. ``(L L')^-1`` is then ``L_inv.T @ L_inv``, exactly symmetric: at a few dozen
+    rows the solve and the product together cost less than LAPACK's dpotri.
     """
     return solve_lower(L, np.eye(L.shape[0]))
 
