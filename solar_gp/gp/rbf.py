@@ -92,7 +92,8 @@ class SquaredDifferences:
     """The per-dimension squared differences of inputs held fixed: their RBF matrix at any hyperparameters.
 
     For the old inducing inputs of a streaming bound, which stay where they are while an optimiser
-    changes the lengthscales: their distances are computed once, as direct differences.
+    changes the lengthscales: their distances are computed once, as direct differences. Holds N^2 d
+    floats, d times the matrix itself.
 
     :param X: [N, d] the fixed inputs.
     """
