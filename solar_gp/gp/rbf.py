@@ -76,10 +76,7 @@ def rbf_gradients(
     row_sums, column_sums = G.sum(1), G.sum(0)
     G_X2 = G @ X2  # [N1, d]
     squared_differences = row_sums @ X1**2 + column_sums @ X2**2 - 2.0 * (X1 * G_X2).sum(0)  # [d]
-    if lengthscale.size == 1:
-        dL_dlengthscale = squared_differences.sum(keepdims=True) / lengthscale**3
-    else:
-        dL_dlengthscale = squared_differences / lengthscale**3
+    dL_dlengthscale = _lengthscale_gradient(squared_differences, lengthscale)
     if num_self:
         G_self = G[:, :num_self]  # symmetric: its second argument's share equals its first's
         row_sums = row_sums + G_self.sum(1)
@@ -115,9 +112,14 @@ class SquaredDifferences:
         """``(dL/dvariance, dL/dlengthscale)`` of ``L(K)`` through ``K = self.K(variance, lengthscale)``."""
         G = dL_dK * K
         squared_differences = G.ravel() @ self._differences  # [d]
-        if lengthscale.size == 1:
-            return float(G.sum()) / variance, squared_differences.sum(keepdims=True) / lengthscale**3
-        return float(G.sum()) / variance, squared_differences / lengthscale**3
+        return float(G.sum()) / variance, _lengthscale_gradient(squared_differences, lengthscale)
+
+
+def _lengthscale_gradient(squared_differences: np.ndarray, lengthscale: np.ndarray) -> np.ndarray:
+    """dL/dlengthscale (shaped like ``lengthscale``, [d] or [1]) from ``sum_ij G_ij (x_iq - x'_jq)^2`` [d]."""
+    if lengthscale.size == 1:
+        return squared_differences.sum(keepdims=True) / lengthscale**3
+    return squared_differences / lengthscale**3
 
 
 class RBFParameters(NamedTuple):
