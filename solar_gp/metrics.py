@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["msll", "nmse", "rmse", "timing_summary", "tracking_errors"]
+__all__ = ["log_density", "msll", "nmse", "rmse", "timing_summary", "tracking_errors"]
 
 
 def _finite_array(value, name: str, *, ndim: tuple[int, ...] = (1, 2)) -> np.ndarray:
@@ -84,9 +84,12 @@ def nmse(y_true, y_pred) -> float:
     return float(np.mean(np.mean((y_true - y_pred) ** 2, axis=0) / variance))
 
 
-def _gaussian_log_loss(y, mean, var) -> np.ndarray:
-    """``-log N(y; mean, var)``, elementwise."""
-    return 0.5 * np.log(2.0 * np.pi * var) + 0.5 * (y - mean) ** 2 / var
+def log_density(y, mean, var) -> np.ndarray:
+    """``log N(y; mean, var)``, elementwise (broadcast), without validation: for inner loops.
+
+    :param y: targets; ``mean`` and ``var`` (positive) broadcast against them.
+    """
+    return -0.5 * np.log(2.0 * np.pi * var) - 0.5 * (y - mean) ** 2 / var
 
 
 def msll(y_true, mean, var, *, y_train_mean, y_train_var) -> float:
@@ -114,7 +117,7 @@ def msll(y_true, mean, var, *, y_train_mean, y_train_var) -> float:
         raise ValueError("var must be positive")
     if np.any(train_var <= 0.0):
         raise ValueError("y_train_var must be positive")
-    loss = _gaussian_log_loss(y_true, mean, var) - _gaussian_log_loss(y_true, train_mean, train_var)
+    loss = log_density(y_true, train_mean, train_var) - log_density(y_true, mean, var)
     return float(np.mean(loss))
 
 

@@ -168,6 +168,69 @@ def test_every_seeding_rule_opens_working_models(seeding):
     assert np.sqrt(np.mean((new.predict(Xs)[0] - np.hstack([np.sin(Xs), np.cos(Xs)])) ** 2)) < 0.3
 
 
+def validated_choices(caplog):
+    """The seedings ``"validated"`` chose, in order, from the records of ``caplog``."""
+    return [r.args[0] for r in caplog.records if r.getMessage().startswith("validated seeding chose")]
+
+
+@pytest.mark.parametrize(("width", "chosen"), [(1.5, "restricted"), (5.0, "hyperparameters")])
+def test_validated_seeding_makes_the_model_that_the_seeding_it_chose_makes(caplog, width, chosen):
+    """With M = 4 the base model holds [0, 1.5) and [1.5, 3), not [0, 5) and [5, 10): there the base
+    posterior misleads a new model on its held-out pairs and the unseeded candidate wins."""
+    caplog.set_level(logging.DEBUG, logger="solar_gp.local.solar")
+    models = {}
+    for seeding in ("validated", chosen):
+        solar = SolarGP(num_inducing=4, w_gen=0.5, new_model_seeding=seeding, max_iters=MAX_ITERS, seed=0)
+        solar.initialize(*sine_batch(0.0, width, seed=0))
+        solar.update(*sine_batch(width, 2 * width, seed=1))
+        models[seeding] = solar
+    choices = validated_choices(caplog)
+    assert len(choices) == models["validated"].num_models - 1 >= 1
+    assert set(choices) == {chosen}
+    for validated, plain in zip(models["validated"].local_models, models[chosen].local_models):
+        assert (validated.prior is None) == (plain.prior is None) == (chosen == "hyperparameters")
+        np.testing.assert_array_equal(validated.param_array, plain.param_array)
+
+
+@pytest.mark.parametrize(
+    ("densities", "chosen"),
+    [((-1.0, -2.0), "restricted"), ((-2.0, -1.0), "hyperparameters"), ((-1.0, -1.0), "restricted")],
+)
+def test_validated_seeding_keeps_the_candidate_of_higher_held_out_density(
+    monkeypatch, caplog, densities, chosen
+):
+    """Candidates are scored on the second half of the new pairs only; ties keep the restricted prior."""
+    caplog.set_level(logging.DEBUG, logger="solar_gp.local.solar")
+    scored = []
+
+    def scripted(model, X, Y):
+        unseeded = model.model.prior is None
+        scored.append((unseeded, X.shape[0], model.model.X.shape[0]))
+        return densities[unseeded]
+
+    monkeypatch.setattr(solar_module, "held_out_log_density", scripted)
+    solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.5, seed=0))
+    solar.update(*sine_batch(1.5, 3.0, n=11, seed=1))
+    assert solar.num_models == 2
+    new_pairs = int(solar.pair_counts[1])
+    assert new_pairs >= 5
+    assert scored == [(False, new_pairs - new_pairs // 2, new_pairs // 2), (True, *scored[0][1:])]
+    assert validated_choices(caplog) == [chosen]
+    assert (solar.local_models[1].prior is None) == (chosen == "hyperparameters")
+    assert solar.local_models[1].X.shape[0] == new_pairs
+
+
+def test_held_out_log_density_is_the_predictive_log_density_of_the_pairs():
+    model = SolarGP(num_inducing=6, w_gen=0.0, max_iters=MAX_ITERS, seed=0)
+    model.initialize(*sine_batch(0.0, 2.0, seed=0))
+    X, Y = sine_batch(0.0, 2.0, n=7, seed=3)
+    lazy = model._state.local[0]
+    mean, var = model.local_models[0].predict(X)
+    expected = np.sum(-0.5 * np.log(2 * np.pi * var) - 0.5 * (Y - mean) ** 2 / var)
+    np.testing.assert_allclose(solar_module.held_out_log_density(lazy, X, Y), expected, rtol=1e-10)
+
+
 def test_inducing_refresh_mixes_in_new_pairs():
     solar = SolarGP(num_inducing=10, w_gen=0.0, inducing_refresh=0.5, max_iters=0, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, n=20))
@@ -569,7 +632,7 @@ def test_bad_initialize_input():
 def test_repr_shows_the_settings_and_what_was_learned():
     solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=5, seed=0)
     assert repr(solar) == (
-        "SolarGP(num_inducing=6, w_gen=0.5, weighting='local_precision', new_model_seeding='restricted', "
+        "SolarGP(num_inducing=6, w_gen=0.5, weighting='local_precision', new_model_seeding='validated', "
         "max_iters=5; not initialised)"
     )
     X, Y = sine_batch(0.0, 1.0)

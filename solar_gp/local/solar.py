@@ -18,6 +18,7 @@ import numpy as np
 from ..gp import OSGPR
 from ..gp.lazy import LazyOSGPR
 from ..gp.linalg import single_threaded
+from ..metrics import log_density
 from ..validation import as_count, as_matrix, as_real, check_choice, matching_rows
 from .inducing import (
     generation_radius,
@@ -32,8 +33,11 @@ from .snapshot import PredictorSnapshot
 
 logger = logging.getLogger(__name__)
 
-SEEDING_RULES = ("hyperparameters", "posterior", "restricted")
+SEEDING_RULES = ("validated", "restricted", "hyperparameters", "posterior")
 """How a new local model starts (see :class:`SolarGP`)."""
+
+VALIDATED_CANDIDATES = ("restricted", "hyperparameters")
+"""The seedings ``"validated"`` chooses between, the first kept on a tie."""
 
 NEW_MODEL_HYPERPARAMETERS = ("base", "learned")
 """What a new local model's first optimisation does with the kernel and noise it starts from."""
@@ -98,7 +102,11 @@ class SolarGP:
         ``"restricted"``: the exact marginal of the base posterior on the base inducing inputs within
         ``d_gen`` of its pairs (the M nearest if there are none), see
         :meth:`~solar_gp.gp.StreamingPrior.marginal`; ``"hyperparameters"``: no prior, a first-batch
-        bound on its own pairs.
+        bound on its own pairs; ``"validated"``: one of the ``VALIDATED_CANDIDATES``, chosen on held-out
+        pairs: a candidate of each, trained on the first half of the new model's pairs (in the order
+        given), predicts the second half, and the seeding whose candidate gives it the higher log
+        predictive density makes the model from all its pairs (see :func:`held_out_log_density`;
+        ``"restricted"`` for a model of one pair).
     :param inducing_refresh: fraction of an updated model's inducing inputs replaced by new pairs
         before optimisation ("incorporating new data as part of the initial support points can help
         bias towards newer data", §III-3), rounded to a whole number of rows; 0 keeps the previous
@@ -113,9 +121,10 @@ class SolarGP:
     :param new_model_noise: the noise variance a new local model starts from: ``"median"``, the median
         over the base model and every local model given at least M pairs (:func:`new_model_noise_variance`);
         ``"base"`` (the paper's seeding), the base model's.
-    :param restricted_radius: under ``"restricted"`` seeding, the W-distance (in base lengthscales) from
-        its pairs within which the base inducing inputs make a new model's prior and fill its inducing
-        inputs; None: the generation distance ``d_gen``. Wider suits streams whose base model fits the
+    :param restricted_radius: under ``"restricted"`` seeding (and for that candidate of
+        ``"validated"``), the W-distance (in base lengthscales) from its pairs within which the base
+        inducing inputs make a new model's prior and fill its inducing inputs; None: the generation
+        distance ``d_gen``. Wider suits streams whose base model fits the
         domain, at a cost on workspace tours (docs/choices.md).
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
         pairs of a model too small to open are learned by the base model only (a later update may open a
@@ -145,7 +154,7 @@ class SolarGP:
         max_models: int | None = None,
         on_cap: str = "nearest",
         base_inducing: int | None = None,
-        new_model_seeding: str = "restricted",
+        new_model_seeding: str = "validated",
         inducing_refresh: float = 0.1,
         inducing_region: bool = False,
         new_model_hyperparameters: str = "base",
@@ -382,7 +391,39 @@ class SolarGP:
         *,
         noise_variance: float | None = None,
     ) -> LazyOSGPR:
-        """A new local model for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3).
+        """A new local model for its first pairs (X, Y), seeded by ``new_model_seeding`` (§III-3), not
+        yet optimised (see :meth:`_seeded_local`; ``"validated"`` trains a candidate of each
+        of its seedings first, :meth:`_validated_seeding`)."""
+        seeding = self.new_model_seeding
+        if seeding == "validated":
+            seeding = self._validated_seeding(base, W, X, Y, region, rng, noise_variance)
+        return self._seeded_local(seeding, base, W, X, Y, region, rng, noise_variance)
+
+    def _validated_seeding(self, base, W, X, Y, region, rng, noise_variance) -> str:
+        """The one of ``VALIDATED_CANDIDATES`` whose candidate, made and trained on the first half of
+        the pairs (X, Y) as the model would be, predicts the second half with the higher log density.
+
+        The candidates draw from copies of ``rng``, so the model made after them is the one its seeding
+        alone makes.
+        """
+        fit = X.shape[0] // 2
+        if fit == 0:
+            return VALIDATED_CANDIDATES[0]
+        scores = []
+        for seeding in VALIDATED_CANDIDATES:
+            candidate = self._seeded_local(
+                seeding, base, W, X[:fit], Y[:fit], region, copy.deepcopy(rng), noise_variance
+            )
+            if region is not None:
+                candidate.bound_inducing_inputs(*region)
+            self._optimized(candidate, hyperparameters=self.new_model_hyperparameters == "learned")
+            scores.append(held_out_log_density(candidate, X[fit:], Y[fit:]))
+        chosen = VALIDATED_CANDIDATES[int(np.argmax(scores))]
+        logger.debug("validated seeding chose %r (held-out log densities %s)", chosen, scores)
+        return chosen
+
+    def _seeded_local(self, seeding: str, base: LazyOSGPR, W, X, Y, region, rng, noise_variance):
+        """A new local model for the pairs (X, Y) under one of the plain seedings, not yet optimised.
 
         Its inducing inputs are up to M of its pairs, then (when seeded with a prior) base inducing
         inputs nearest to the pairs' mean, those of the prior only under ``"restricted"`` and those in
@@ -390,12 +431,12 @@ class SolarGP:
         kernel, and its noise variance unless ``noise_variance`` is given.
         """
         Z = initial_inducing_inputs(X, self.num_inducing, rng)
-        if self.new_model_seeding == "hyperparameters":
+        if seeding == "hyperparameters":
             return base.successor(X, Y, Z, prior=None, noise_variance=noise_variance)
         Zb = base.Z
         candidates = np.argsort(np.sum((Zb - X.mean(axis=0)) ** 2, axis=1))
         prior = base.streaming_prior()
-        if self.new_model_seeding == "restricted":
+        if seeding == "restricted":
             near = within_generation_distance(Zb[candidates], X, W, self._restriction_threshold())
             kept = candidates[near] if np.any(near) else candidates[: self.num_inducing]
             prior = prior.marginal(kept)
@@ -614,6 +655,14 @@ def mixture_rule(weighting: str, w_gen: float) -> tuple[str, float]:
     if w_gen <= 0.0:
         return "precision", 1.0
     return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(w_gen)
+
+
+def held_out_log_density(model: LazyOSGPR, X: np.ndarray, Y: np.ndarray) -> float:
+    """``sum log N(y; mean, var)`` over the pairs (X [N, d], Y [N, R]) and outputs, under ``model``'s
+    predictive density (noise included): how well a candidate new model predicts pairs it did not see.
+    """
+    mean, var = model.predict(X)
+    return float(np.sum(log_density(Y, mean, var)))
 
 
 def _root_mean_square(Y: np.ndarray) -> float:
