@@ -221,11 +221,30 @@ def test_validated_seeding_keeps_the_candidate_of_higher_held_out_density(
     assert solar.local_models[1].X.shape[0] == new_pairs
 
 
+def test_a_validated_candidate_that_cannot_be_trained_loses(monkeypatch, caplog):
+    """The restricted candidate's training raising LinAlgError: no prior is chosen, and said so."""
+    original = solar_module.SolarGP._optimized
+
+    def failing(self, model, **kwargs):
+        if model.name == "osgpr" and model.model.prior is not None:  # the restricted candidate
+            raise np.linalg.LinAlgError("not positive definite")
+        return original(self, model, **kwargs)
+
+    monkeypatch.setattr(solar_module.SolarGP, "_optimized", failing)
+    solar = SolarGP(num_inducing=8, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.5, seed=0))
+    with caplog.at_level(logging.WARNING, logger="solar_gp.local.solar"):
+        solar.update(*sine_batch(1.5, 3.0, n=11, seed=1))
+    assert solar.num_models == 2
+    assert solar.local_models[1].prior is None
+    assert "the 'restricted' candidate could not be trained" in caplog.text
+
+
 def test_held_out_log_density_is_the_predictive_log_density_of_the_pairs():
     model = SolarGP(num_inducing=6, w_gen=0.0, max_iters=MAX_ITERS, seed=0)
     model.initialize(*sine_batch(0.0, 2.0, seed=0))
     X, Y = sine_batch(0.0, 2.0, n=7, seed=3)
-    lazy = model._state.local[0]
+    lazy = LazyOSGPR(model.local_models[0])
     mean, var = model.local_models[0].predict(X)
     expected = np.sum(-0.5 * np.log(2 * np.pi * var) - 0.5 * (Y - mean) ** 2 / var)
     np.testing.assert_allclose(solar_module.held_out_log_density(lazy, X, Y), expected, rtol=1e-10)

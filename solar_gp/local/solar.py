@@ -124,8 +124,8 @@ class SolarGP:
     :param restricted_radius: under ``"restricted"`` seeding (and for that candidate of
         ``"validated"``), the W-distance (in base lengthscales) from its pairs within which the base
         inducing inputs make a new model's prior and fill its inducing inputs; None: the generation
-        distance ``d_gen``. Wider suits streams whose base model fits the
-        domain, at a cost on workspace tours (docs/choices.md).
+        distance ``d_gen``. Wider suits streams whose base model fits the domain, at a cost on
+        workspace tours (docs/choices.md).
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
         pairs of a model too small to open are learned by the base model only (a later update may open a
         model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
@@ -404,7 +404,9 @@ class SolarGP:
         the pairs (X, Y) as the model would be, predicts the second half with the higher log density.
 
         The candidates draw from copies of ``rng``, so the model made after them is the one its seeding
-        alone makes.
+        alone makes. A candidate whose bound cannot be evaluated (a matrix not positive definite)
+        loses (a warning says so); if every one does, the first is returned, and the model's own
+        training raises if its bound cannot be evaluated either.
         """
         fit = X.shape[0] // 2
         if fit == 0:
@@ -416,13 +418,20 @@ class SolarGP:
             )
             if region is not None:
                 candidate.bound_inducing_inputs(*region)
-            self._optimized(candidate, hyperparameters=self.new_model_hyperparameters == "learned")
+            try:
+                self._optimized(candidate, hyperparameters=self.new_model_hyperparameters == "learned")
+            except np.linalg.LinAlgError as error:
+                logger.warning(
+                    "validated seeding: the %r candidate could not be trained (%s)", seeding, error
+                )
+                scores.append(-np.inf)
+                continue
             scores.append(held_out_log_density(candidate, X[fit:], Y[fit:]))
         chosen = VALIDATED_CANDIDATES[int(np.argmax(scores))]
         logger.debug("validated seeding chose %r (held-out log densities %s)", chosen, scores)
         return chosen
 
-    def _seeded_local(self, seeding: str, base: LazyOSGPR, W, X, Y, region, rng, noise_variance):
+    def _seeded_local(self, seeding: str, base: LazyOSGPR, W, X, Y, region, rng, noise_variance) -> LazyOSGPR:
         """A new local model for the pairs (X, Y) under one of the plain seedings, not yet optimised.
 
         Its inducing inputs are up to M of its pairs, then (when seeded with a prior) base inducing
