@@ -350,10 +350,10 @@ class SolarGP:
                     Yk,
                     Z=next_inducing_inputs(local[k].Z, Xk, self.num_inducing, self.inducing_refresh, rng),
                 )
-            if region is not None:
-                model.bound_inducing_inputs(*region)
             model = self._optimized(
-                model, hyperparameters=not is_new or self.new_model_hyperparameters == "learned"
+                model,
+                hyperparameters=not is_new or self.new_model_hyperparameters == "learned",
+                region=region,
             )
             if is_new:
                 local.append(model)
@@ -416,10 +416,10 @@ class SolarGP:
             candidate = self._seeded_local(
                 seeding, base, W, X[:fit], Y[:fit], region, copy.deepcopy(rng), noise_variance
             )
-            if region is not None:
-                candidate.bound_inducing_inputs(*region)
             try:
-                self._optimized(candidate, hyperparameters=self.new_model_hyperparameters == "learned")
+                self._optimized(
+                    candidate, hyperparameters=self.new_model_hyperparameters == "learned", region=region
+                )
             except np.linalg.LinAlgError as error:
                 logger.warning(
                     "validated seeding: the %r candidate could not be trained (%s)", seeding, error
@@ -476,9 +476,18 @@ class SolarGP:
             return self.min_new_pairs
         return model.num_hyperparameters + 1
 
-    def _optimized(self, model: LazyOSGPR, *, hyperparameters: bool = True) -> LazyOSGPR:
+    def _optimized(
+        self,
+        model: LazyOSGPR,
+        *,
+        hyperparameters: bool = True,
+        region: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> LazyOSGPR:
         """``model`` trained for ``max_iters``; unless ``hyperparameters``, its kernel and noise are held
-        (see :meth:`~solar_gp.gp.lazy.LazyOSGPR.train`)."""
+        (see :meth:`~solar_gp.gp.lazy.LazyOSGPR.train`); with a ``region`` (a box ``(low, high)``), its
+        inducing inputs are bounded to it first."""
+        if region is not None:
+            model.bound_inducing_inputs(*region)
         model.train(self.max_iters, hold=not hyperparameters)
         return model
 
