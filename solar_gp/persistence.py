@@ -40,17 +40,18 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 6
+FORMAT_VERSION = 7
 READABLE_VERSIONS = {
-    "OSGPR": (1, 2, 3, 4, 5, 6),
-    "SolarGP": (1, 2, 3, 4, 5, 6),
-    "PredictorSnapshot": (2, 3, 4, 5, 6),
+    "OSGPR": (1, 2, 3, 4, 5, 6, 7),
+    "SolarGP": (1, 2, 3, 4, 5, 6, 7),
+    "PredictorSnapshot": (2, 3, 4, 5, 6, 7),
 }
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
 Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_3`), version 4 one more
 SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`),
-version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`)."""
+version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 another SolarGP setting
+(:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -71,6 +72,10 @@ model's prior restricted to the generation distance."""
 BEFORE_VERSION_6 = {"weighting_variance": "predictive"}
 """What a SolarGP or a snapshot saved before format version 6 did without the setting that version
 added: the mixture weighed each model by its predictive variance, noise included."""
+
+SOLAR_BEFORE_VERSION_7 = {"settings": {"weighting_sharpness": 4.0}}
+"""What a SolarGP saved before format version 7 did without the setting that version added: the
+``"local_precision"`` rule's sharpness ``c`` was 4."""
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -481,6 +486,8 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
     state = meta.get("state")
+    if reader.metadata["format_version"] < 7:
+        settings = _as_json_values(SOLAR_BEFORE_VERSION_7["settings"]) | settings
     if reader.metadata["format_version"] < 6:
         settings = _as_json_values(BEFORE_VERSION_6) | settings
     if reader.metadata["format_version"] < 5:

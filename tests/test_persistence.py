@@ -222,15 +222,23 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_7(metadata, arrays):
+    """A SolarGP file's metadata as version 6 wrote it: without the setting version 7 added."""
+    metadata["format_version"] = 6
+    for name in persistence.SOLAR_BEFORE_VERSION_7["settings"]:
+        del metadata["SolarGP"]["settings"][name]
+
+
 def as_saved_before_version_6(metadata, arrays):
-    """A SolarGP file's metadata as version 5 wrote it: without the setting version 6 added."""
+    """A SolarGP file's metadata as version 5 wrote it: without the settings versions 6 and 7 added."""
+    as_saved_before_version_7(metadata, arrays)
     metadata["format_version"] = 5
     for name in persistence.BEFORE_VERSION_6:
         del metadata["SolarGP"]["settings"][name]
 
 
 def as_saved_before_version_5(metadata, arrays):
-    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 and 6 added."""
+    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 to 7 added."""
     as_saved_before_version_6(metadata, arrays)
     metadata["format_version"] = 4
     for name in persistence.SOLAR_BEFORE_VERSION_5["settings"]:
@@ -238,7 +246,7 @@ def as_saved_before_version_5(metadata, arrays):
 
 
 def as_saved_before_version_4(metadata, arrays):
-    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 6 added."""
+    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 7 added."""
     as_saved_before_version_5(metadata, arrays)
     metadata["format_version"] = 3
     for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
@@ -246,7 +254,7 @@ def as_saved_before_version_4(metadata, arrays):
 
 
 def as_saved_before_version_3(metadata, arrays):
-    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 6 added."""
+    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 7 added."""
     as_saved_before_version_4(metadata, arrays)
     metadata["format_version"] = 2
     body = metadata["SolarGP"]
@@ -265,8 +273,31 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
     return SolarGP.load(path)
 
 
+def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_path):
+    before = SolarGP(8, 0.9, weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 30))
+    assert before.num_models > 1
+    loaded = loaded_as_saved_before(before, as_saved_before_version_7, tmp_path / "solar_v6.npz")
+    assert loaded.weighting_sharpness == 4.0 != SolarGP(8).weighting_sharpness
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(before, loaded, X)
+    assert_same_prediction(before.snapshot(), loaded.snapshot(), X)
+    batch = pairs(rng, 12)
+    before.update(*batch)
+    loaded.update(*batch)
+    assert_same_prediction(before, loaded, X)
+    sharper = SolarGP(8, 0.9, weighting_sharpness=3.0)
+    buffer = io.BytesIO()
+    sharper.save(buffer)
+    assert SolarGP.load(io.BytesIO(buffer.getvalue())).weighting_sharpness == 3.0
+
+
 def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
-    before = SolarGP(8, 0.9, weighting_variance="predictive", min_new_pairs=1, max_iters=5, seed=0)
+    before = SolarGP(
+        8, 0.9, weighting_variance="predictive", weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0
+    )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 30))
@@ -306,7 +337,9 @@ def test_a_snapshot_saved_before_version_6_weighs_its_models_by_predictive_varia
 
 
 def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generation_distance(tmp_path):
-    before = SolarGP(8, 0.9, weighting_variance="predictive", min_new_pairs=1, max_iters=5, seed=0)
+    before = SolarGP(
+        8, 0.9, weighting_variance="predictive", weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0
+    )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
@@ -325,7 +358,14 @@ def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generatio
 
 def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise_as_it_did(tmp_path):
     before = SolarGP(
-        8, 0.9, weighting_variance="predictive", new_model_noise="base", min_new_pairs=1, max_iters=5, seed=0
+        8,
+        0.9,
+        weighting_variance="predictive",
+        weighting_sharpness=4.0,
+        new_model_noise="base",
+        min_new_pairs=1,
+        max_iters=5,
+        seed=0,
     )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
@@ -347,6 +387,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
         min_new_pairs=1,
         new_model_noise="base",
         weighting_variance="predictive",
+        weighting_sharpness=4.0,
         max_iters=5,
         seed=0,
     )
@@ -482,7 +523,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 6",
+        "format version 99; this package .* reads versions 1 to 7",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

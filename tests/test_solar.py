@@ -366,7 +366,7 @@ def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_dist
     experts = [*solar.local_models, solar.base_model]
     predictions = [model.predict(Xs, include_likelihood=False) for model in experts]
     V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K + 1], of f: "latent"
-    c = solar_module.LOCAL_PRECISION_SHARPNESS
+    c = solar.weighting_sharpness
     p = np.hstack([np.exp(-c * d2 / d2_gen), np.full((len(Xs), 1), np.exp(-c))]) / V
     p /= p.sum(axis=1, keepdims=True)
     expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
@@ -385,6 +385,8 @@ def test_base_fallback_sits_at_fallback_distance_times_the_generation_distance()
     assert fallback_log_proximity(near) == pytest.approx(-c * 0.25, rel=1e-12)
     at_gen = grown(SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0), 3)
     assert fallback_log_proximity(at_gen) == pytest.approx(-c, rel=1e-12)
+    sharp = grown(SolarGP(num_inducing=6, w_gen=0.8, weighting_sharpness=5.0, max_iters=MAX_ITERS, seed=0), 3)
+    assert fallback_log_proximity(sharp) == pytest.approx(-5.0, rel=1e-12)
     Xs = np.linspace(-0.5, 3.5, 9)[:, None]
     for ours, theirs in zip(near.snapshot().predict(Xs), near.predict(Xs)):
         np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
@@ -501,13 +503,16 @@ def test_snapshot_equals_predict(weighting, top_k):
             np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-10)
 
 
-def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_distance():
+@pytest.mark.parametrize("sharpness", [None, 0.5, 6.0], ids=["default", "0.5", "6"])
+def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_distance(sharpness):
     """p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k, checked against the mixture computed by hand."""
+    settings = {} if sharpness is None else {"weighting_sharpness": sharpness}
     solar = grown(
         SolarGP(
             num_inducing=6,
             w_gen=0.8,
             weighting="local_precision",
+            **settings,
             base_fallback=False,
             scale_outputs=False,
             max_iters=MAX_ITERS,
@@ -521,11 +526,15 @@ def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_
     d2_gen = -2.0 * np.log(solar.w_gen)  # w_k = exp(-d_k^2 / 2) equals w_gen at d_gen
     predictions = [model.predict(Xs, include_likelihood=False) for model in solar.local_models]
     V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)  # [N, K], of f: "latent"
-    p = np.exp(-solar_module.LOCAL_PRECISION_SHARPNESS * d2 / d2_gen) / V
+    c = solar_module.LOCAL_PRECISION_SHARPNESS if sharpness is None else sharpness
+    assert solar.weighting_sharpness == c
+    p = np.exp(-c * d2 / d2_gen) / V
     p /= p.sum(axis=1, keepdims=True)
     expected = sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
 
     np.testing.assert_allclose(solar.predict(Xs)[0], expected, rtol=1e-9, atol=1e-12)
+    for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
 @pytest.mark.parametrize("w_gen, limit", [(1.0, "nearest"), (0.0, "precision")])
@@ -577,6 +586,9 @@ def test_predict_shapes_and_positive_variance():
         ({"restricted_radius": float("nan")}, "restricted_radius must be positive or None"),
         ({"restricted_radius": "wide"}, "restricted_radius must be a number"),
         ({"weighting_variance": "noise"}, r"weighting_variance must be one of \('predictive', 'latent'\)"),
+        ({"weighting_sharpness": 0.0}, "weighting_sharpness must be positive and finite, got 0.0"),
+        ({"weighting_sharpness": float("inf")}, "weighting_sharpness must be positive and finite"),
+        ({"weighting_sharpness": "sharp"}, "weighting_sharpness must be a number"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):

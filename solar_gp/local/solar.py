@@ -51,8 +51,9 @@ SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
 BASE_INDUCING_FACTOR = 1
 """The base model's inducing inputs per local model's, by default (see docs/choices.md)."""
 
-LOCAL_PRECISION_SHARPNESS = 4.0
-"""``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see :class:`SolarGP`)."""
+LOCAL_PRECISION_SHARPNESS = 2.0
+"""The default ``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see
+:class:`SolarGP`, ``weighting_sharpness``; docs/choices.md)."""
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,11 @@ class SolarGP:
         :data:`solar_gp.local.mixture.WEIGHTING_RULES`. ``"local_precision"`` is ``"precision"``
         (``w_k / V_k``) with proximity in units of the generation distance ``d_gen``:
         ``p_k ∝ exp(-c d_k^2 / d_gen^2) / V_k`` for a query at W-distance ``d_k`` from center k, that is
-        ``w_k^g / V_k`` with ``g = c / (-log w_gen)``, ``c = LOCAL_PRECISION_SHARPNESS``.
+        ``w_k^g / V_k`` with ``g = c / (-log w_gen)``, ``c = weighting_sharpness``.
+    :param weighting_sharpness: ``c`` of ``"local_precision"`` (not used by the other rules), a
+        positive number: how fast a model's weight falls with distance, and (with ``base_fallback``) the
+        base model's log proximity ``-c``. A model at the generation distance weighs ``exp(-c)`` times
+        one at its center of equal variance.
     :param top_k: models combined by the ``"top_k"`` and ``"inverse_variance"`` rules.
     :param weighting_variance: the variance ``V_k`` the rule weighs each model by: ``"latent"``, of the
         function alone (the noise of the data is the same whichever model predicts), or
@@ -149,6 +154,7 @@ class SolarGP:
         *,
         kernel=None,
         weighting: str = "local_precision",
+        weighting_sharpness: float = LOCAL_PRECISION_SHARPNESS,
         top_k: int | None = None,
         weighting_variance: str = "latent",
         max_models: int | None = None,
@@ -170,10 +176,11 @@ class SolarGP:
     ):
         if restricted_radius is not None and not as_real(restricted_radius, "restricted_radius") > 0:
             raise ValueError(f"restricted_radius must be positive or None, got {restricted_radius!r}")
-        w_gen, inducing_refresh, noise_variance, fallback_distance = (
+        w_gen, weighting_sharpness, inducing_refresh, noise_variance, fallback_distance = (
             as_real(value, name)
             for value, name in (
                 (w_gen, "w_gen"),
+                (weighting_sharpness, "weighting_sharpness"),
                 (inducing_refresh, "inducing_refresh"),
                 (noise_variance, "noise_variance"),
                 (fallback_distance, "fallback_distance"),
@@ -191,6 +198,8 @@ class SolarGP:
             check_rule(weighting, top_k)
         else:
             raise ValueError(f"unknown weighting rule {weighting!r}; valid rules are {SOLAR_WEIGHTING_RULES}")
+        if not 0.0 < weighting_sharpness < np.inf:
+            raise ValueError(f"weighting_sharpness must be positive and finite, got {weighting_sharpness!r}")
         check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
         if max_models is not None:
             as_count(max_models, "max_models")
@@ -221,6 +230,7 @@ class SolarGP:
         self.w_gen = float(w_gen)
         self.kernel = kernel
         self.weighting = weighting
+        self.weighting_sharpness = float(weighting_sharpness)
         self.top_k = top_k
         self.weighting_variance = weighting_variance
         self.max_models = max_models
@@ -548,7 +558,7 @@ class SolarGP:
 
     def _mixture_rule(self) -> tuple[str, float]:
         """The rule of :mod:`~solar_gp.local.mixture` and the gain: the mixture weighs with ``gain W``."""
-        return mixture_rule(self.weighting, self.w_gen)
+        return mixture_rule(self.weighting, self.w_gen, self.weighting_sharpness)
 
     # ------------------------------------------------------------------ state
 
@@ -654,7 +664,9 @@ class SolarGP:
         )
 
 
-def mixture_rule(weighting: str, w_gen: float) -> tuple[str, float]:
+def mixture_rule(
+    weighting: str, w_gen: float, sharpness: float = LOCAL_PRECISION_SHARPNESS
+) -> tuple[str, float]:
     """The rule of :mod:`~solar_gp.local.mixture` that a SolarGP ``weighting`` means, and the gain:
     the mixture weighs with the metric ``gain W``.
 
@@ -665,6 +677,7 @@ def mixture_rule(weighting: str, w_gen: float) -> tuple[str, float]:
 
     :param weighting: one of :data:`SOLAR_WEIGHTING_RULES`.
     :param w_gen: the new-model threshold.
+    :param sharpness: ``c`` of ``"local_precision"`` (``weighting_sharpness`` of :class:`SolarGP`).
     """
     if weighting != "local_precision":
         return weighting, 1.0
@@ -672,7 +685,7 @@ def mixture_rule(weighting: str, w_gen: float) -> tuple[str, float]:
         return "nearest", 1.0
     if w_gen <= 0.0:
         return "precision", 1.0
-    return "precision", LOCAL_PRECISION_SHARPNESS / -np.log(w_gen)
+    return "precision", sharpness / -np.log(w_gen)
 
 
 def held_out_log_density(model: LazyOSGPR, X: np.ndarray, Y: np.ndarray) -> float:
