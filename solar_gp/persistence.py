@@ -76,6 +76,7 @@ added: the mixture weighed each model by its predictive variance, noise included
 SOLAR_BEFORE_VERSION_7 = {"settings": {"weighting_sharpness": 4.0}}
 """What a SolarGP saved before format version 7 did without the setting that version added: the
 ``"local_precision"`` rule's sharpness ``c`` was 4."""
+
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
