@@ -537,6 +537,19 @@ def test_local_precision_is_precision_with_proximity_in_units_of_the_generation_
         np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
+def test_the_sharpness_changes_how_models_are_weighed_not_what_they_learn():
+    soft, sharp = (
+        grown(SolarGP(num_inducing=6, w_gen=0.8, weighting_sharpness=c, max_iters=MAX_ITERS, seed=0), 4)
+        for c in (1.0, 8.0)
+    )
+    assert soft.num_models == sharp.num_models >= 3
+    np.testing.assert_array_equal(soft.centers, sharp.centers)
+    for a, b in zip((soft.base_model, *soft.local_models), (sharp.base_model, *sharp.local_models)):
+        np.testing.assert_array_equal(a.param_array, b.param_array)
+    Xs = np.linspace(-0.5, 4.5, 21)[:, None]
+    assert not np.allclose(soft.predict(Xs)[0], sharp.predict(Xs)[0], rtol=1e-6, atol=0)
+
+
 @pytest.mark.parametrize("w_gen, limit", [(1.0, "nearest"), (0.0, "precision")])
 def test_local_precision_at_the_ends_of_w_gen_is_its_limit(w_gen, limit):
     solar = grown(SolarGP(num_inducing=6, w_gen=w_gen, weighting="local_precision", max_iters=2, seed=0), 3)
