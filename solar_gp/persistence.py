@@ -77,6 +77,16 @@ SOLAR_BEFORE_VERSION_7 = {"settings": {"weighting_sharpness": 4.0}}
 """What a SolarGP saved before format version 7 did without the setting that version added: the
 ``"local_precision"`` rule's sharpness ``c`` was 4."""
 
+SOLAR_SETTINGS_ADDED = (
+    (3, SOLAR_BEFORE_VERSION_3["settings"]),
+    (4, SOLAR_BEFORE_VERSION_4["settings"]),
+    (5, SOLAR_BEFORE_VERSION_5["settings"]),
+    (6, BEFORE_VERSION_6),
+    (7, SOLAR_BEFORE_VERSION_7["settings"]),
+)
+"""The format version that added each group of SolarGP settings, and the values a file saved before it
+loads with (what the model did then)."""
+
 METADATA = "metadata"
 """The archive entry holding the JSON metadata."""
 
@@ -487,18 +497,12 @@ def _encode_solar(model: SolarGP, writer: _Writer) -> dict:
 def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     settings = _field(meta, "settings", dict)
     state = meta.get("state")
-    if reader.metadata["format_version"] < 7:
-        settings = _as_json_values(SOLAR_BEFORE_VERSION_7["settings"]) | settings
-    if reader.metadata["format_version"] < 6:
-        settings = _as_json_values(BEFORE_VERSION_6) | settings
-    if reader.metadata["format_version"] < 5:
-        settings = _as_json_values(SOLAR_BEFORE_VERSION_5["settings"]) | settings
-    if reader.metadata["format_version"] < 4:
-        settings = _as_json_values(SOLAR_BEFORE_VERSION_4["settings"]) | settings
-    if reader.metadata["format_version"] < 3:
-        settings = _as_json_values(SOLAR_BEFORE_VERSION_3["settings"]) | settings
-        if isinstance(state, dict):
-            state = _as_json_values(SOLAR_BEFORE_VERSION_3["state"]) | state
+    version = reader.metadata["format_version"]
+    for added_in, before in SOLAR_SETTINGS_ADDED:
+        if version < added_in:
+            settings = _as_json_values(before) | settings
+    if version < 3 and isinstance(state, dict):
+        state = _as_json_values(SOLAR_BEFORE_VERSION_3["state"]) | state
     expected = _settings_of(SolarGP)
     unknown = sorted(set(settings) - set(expected))
     if unknown:
