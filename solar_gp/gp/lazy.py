@@ -40,7 +40,14 @@ from .linalg import single_threaded_blas
 from .osgpr import OSGPR, checked_batch
 from .rbf import RBFParameters, is_plain_rbf
 from .streaming import StreamingPrior
-from .training import bound_inducing_inputs, floor_noise, floored_noise_variance, is_noise_floored, train
+from .training import (
+    bound_inducing_inputs,
+    floor_noise,
+    floored_noise_variance,
+    is_noise_floored,
+    train,
+    warn_if_noise_at_ceiling,
+)
 
 
 @dataclass
@@ -307,7 +314,8 @@ class LazyOSGPR:
                 np.array([noise]),
             ]
             extra = tuple((FIXED, leaf) for leaf in leaves if not np.isin(leaf, fixed).any())
-        if not any(noise in indices for _, indices in extra) and noise not in fixed:
+        noise_held = any(noise in indices for _, indices in extra) or noise in fixed
+        if not noise_held:
             parameters[noise] = floored_noise_variance(parameters[noise])
             if not is_noise_floored(likelihood):
                 likelihood = likelihood.copy()
@@ -321,6 +329,8 @@ class LazyOSGPR:
         else:
             evaluation = objective.evaluate_parameters(parameters)
         a.parameters, a.likelihood, a.evaluation = evaluation.parameters, likelihood, evaluation
+        if max_iters > 0 and not noise_held and is_noise_floored(likelihood):
+            warn_if_noise_at_ceiling(float(a.parameters[noise]), a.name)
 
     def _fixed_indices(self) -> np.ndarray:
         """The entries of the parameters fixed by the kernel's and the likelihood's own constraints."""

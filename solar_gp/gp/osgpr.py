@@ -12,6 +12,7 @@ from .lean import Evaluation, LeanLBFGSB, evaluate_rbf_bound, lean_path_enabled,
 from .linalg import single_threaded
 from .rbf import is_plain_rbf
 from .streaming import StreamingPrior
+from .training import is_noise_floored, warn_if_noise_at_ceiling
 
 
 class OSGPR(SparseGP):
@@ -119,9 +120,12 @@ class OSGPR(SparseGP):
         if optimizer is None and not messages and lean_path_unsupported(self) is None:
             optimizer = LeanLBFGSB(max_iters=max_iters, **kwargs)
             kwargs = {}
-        return super().optimize(
+        result = super().optimize(
             optimizer=optimizer, start=start, messages=messages, max_iters=max_iters, **kwargs
         )
+        if is_noise_floored(self.likelihood):
+            warn_if_noise_at_ceiling(self.likelihood.variance.item(), self.name)
+        return result
 
     @property
     def num_old_inducing(self) -> int:

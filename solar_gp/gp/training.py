@@ -1,5 +1,5 @@
-"""How the package trains a GPy model: one BLAS thread, a floor under the noise variance, bounded
-inducing inputs, L-BFGS-B.
+"""How the package trains a GPy model: one BLAS thread, a floor under the noise variance (and a warning
+when it ends at its ceiling), bounded inducing inputs, L-BFGS-B.
 
 Simulated robot data are exact (a pair is FK(q) and q), so the optimiser drives the Gaussian noise
 variance towards zero; below about 1e-150 its square underflows and the bound divides by zero (seen on
@@ -10,14 +10,20 @@ sin/cos-encoded joint angles).
 
 from __future__ import annotations
 
+import logging
+
 import GPy
 import numpy as np
 import paramz
 
 from .linalg import single_threaded_blas
 
+logger = logging.getLogger(__name__)
+
 NOISE_FLOOR = 1e-8
 NOISE_CEILING = 1e6
+CEILING_TOLERANCE = 1e-6
+"""A noise variance within this fraction of ``NOISE_CEILING`` has ended at the ceiling."""
 
 
 def floor_noise(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_FLOOR) -> None:
@@ -48,6 +54,24 @@ def is_noise_floored(likelihood: GPy.likelihoods.Gaussian, floor: float = NOISE_
         and isinstance(transforms[0], paramz.transformations.Logistic)
         and (transforms[0].lower, transforms[0].upper) == (floor, NOISE_CEILING)
     )
+
+
+def warn_if_noise_at_ceiling(variance: float, name: str) -> bool:
+    """Log a warning if an optimised noise variance ended at ``NOISE_CEILING``; return whether it did.
+
+    A variance pinned there means the model explains its outputs as noise larger than the bound
+    allows, and its predictions are then of little use: outputs far from unit scale do this (SolarGP's
+    ``scale_outputs`` learns them at unit scale).
+    """
+    at_ceiling = variance >= NOISE_CEILING * (1.0 - CEILING_TOLERANCE)
+    if at_ceiling:
+        logger.warning(
+            "%s: the noise variance ended at its upper bound %g: the outputs vary far more than the "
+            "bound allows; scale them to about unit size (SolarGP(scale_outputs=True) does)",
+            name,
+            NOISE_CEILING,
+        )
+    return at_ceiling
 
 
 def bound_inducing_inputs(model: GPy.core.SparseGP, low: np.ndarray, high: np.ndarray) -> None:
