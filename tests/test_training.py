@@ -99,14 +99,18 @@ def test_training_warns_when_the_noise_ends_at_its_ceiling(caplog, lazy):
 @pytest.mark.parametrize("lazy", [False, True], ids=["gpy", "lazy"])
 def test_training_does_not_warn_below_the_ceiling_or_with_the_noise_held(caplog, lazy):
     X, Y = huge_noise_pairs(1.0)
-    model = OSGPR(X, Y, GPy.kern.RBF(1), X[:5].copy())
-    loud = LazyOSGPR(OSGPR(*huge_noise_pairs(1e5), GPy.kern.RBF(1), X[:5].copy()))
+    loud = Y * 1e5
+    at_ceiling = GPy.likelihoods.Gaussian(variance=NOISE_CEILING * (1 - 1e-8))
+    quiet = LazyOSGPR(OSGPR(X, Y, GPy.kern.RBF(1), X[:5].copy()))
+    held = LazyOSGPR(OSGPR(X, loud, GPy.kern.RBF(1), X[:5].copy(), likelihood=at_ceiling))
+    if lazy:
+        quiet = quiet.successor(X, Y, X[:5].copy(), prior=None)
+        held = held.successor(X, loud, X[:5].copy(), prior=None)
     with caplog.at_level(logging.WARNING, logger=CEILING_LOGGER):
-        if lazy:
-            LazyOSGPR(model).successor(X, Y, X[:5].copy(), prior=None).train(50)
-        else:
-            train(model, 50)
-        loud.train(50, hold=True)  # the noise stays where it is, at 1
+        quiet.train(50)
+        held.train(50, hold=True)  # held where it was set, at the ceiling: not checked
+    assert held.is_built is not lazy
+    assert quiet.noise_variance < 10 and held.noise_variance == pytest.approx(NOISE_CEILING, rel=1e-6)
     assert not ceiling_warnings(caplog)
 
 
