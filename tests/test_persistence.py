@@ -222,15 +222,23 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
+def as_saved_before_version_8(metadata, arrays):
+    """A SolarGP file's metadata as version 7 wrote it: without the setting version 8 added."""
+    metadata["format_version"] = 7
+    for name in persistence.SOLAR_BEFORE_VERSION_8["settings"]:
+        del metadata["SolarGP"]["settings"][name]
+
+
 def as_saved_before_version_7(metadata, arrays):
-    """A SolarGP file's metadata as version 6 wrote it: without the setting version 7 added."""
+    """A SolarGP file's metadata as version 6 wrote it: without the settings versions 7 and 8 added."""
+    as_saved_before_version_8(metadata, arrays)
     metadata["format_version"] = 6
     for name in persistence.SOLAR_BEFORE_VERSION_7["settings"]:
         del metadata["SolarGP"]["settings"][name]
 
 
 def as_saved_before_version_6(metadata, arrays):
-    """A SolarGP file's metadata as version 5 wrote it: without the settings versions 6 and 7 added."""
+    """A SolarGP file's metadata as version 5 wrote it: without the settings versions 6 to 8 added."""
     as_saved_before_version_7(metadata, arrays)
     metadata["format_version"] = 5
     for name in persistence.BEFORE_VERSION_6:
@@ -238,7 +246,7 @@ def as_saved_before_version_6(metadata, arrays):
 
 
 def as_saved_before_version_5(metadata, arrays):
-    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 to 7 added."""
+    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 to 8 added."""
     as_saved_before_version_6(metadata, arrays)
     metadata["format_version"] = 4
     for name in persistence.SOLAR_BEFORE_VERSION_5["settings"]:
@@ -246,7 +254,7 @@ def as_saved_before_version_5(metadata, arrays):
 
 
 def as_saved_before_version_4(metadata, arrays):
-    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 7 added."""
+    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 8 added."""
     as_saved_before_version_5(metadata, arrays)
     metadata["format_version"] = 3
     for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
@@ -254,7 +262,7 @@ def as_saved_before_version_4(metadata, arrays):
 
 
 def as_saved_before_version_3(metadata, arrays):
-    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 7 added."""
+    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 8 added."""
     as_saved_before_version_4(metadata, arrays)
     metadata["format_version"] = 2
     body = metadata["SolarGP"]
@@ -271,6 +279,25 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
     model.save(buffer)
     path.write_bytes(rewritten(buffer.getvalue(), rewrite))
     return SolarGP.load(path)
+
+
+def test_a_solar_gp_saved_before_version_8_gives_each_pair_to_one_model(tmp_path):
+    before = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    before.initialize(*pairs(rng, 20))
+    before.update(*pairs(rng, 30))
+    assert before.num_models > 1
+    loaded = loaded_as_saved_before(before, as_saved_before_version_8, tmp_path / "solar_v7.npz")
+    assert loaded.share_radius is None
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    batch = pairs(rng, 12)
+    before.update(*batch)
+    loaded.update(*batch)
+    assert_same_prediction(before, loaded, X)
+    sharing = SolarGP(8, 0.9, share_radius=2.0)
+    buffer = io.BytesIO()
+    sharing.save(buffer)
+    assert SolarGP.load(io.BytesIO(buffer.getvalue())).share_radius == 2.0
 
 
 def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_path):
@@ -523,7 +550,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 7",
+        "format version 99; this package .* reads versions 1 to 8",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

@@ -54,6 +54,70 @@ def assert_same_state(a, b):
 # ---------------------------------------------------------------- partition semantics
 
 
+def sharing_model(share_radius):
+    return SolarGP(num_inducing=6, w_gen=0.9, share_radius=share_radius, min_new_pairs=1, max_iters=5, seed=0)
+
+
+def shared_update(share_radius, monkeypatch=None):
+    """A SolarGP grown over [0, 6) in five models, then updated with pairs across the second to fourth.
+
+    :returns: ``(solar, X, labels, models_before)``: the batch X [N, 1], the partition's labels of the
+        batch (recorded when ``monkeypatch`` is given, else None) and the number of models before it.
+    """
+    recorded = {}
+    if monkeypatch is not None:
+        original = solar_module.Partition.assign
+
+        def recording(self, *args, **kwargs):
+            labels, partition = original(self, *args, **kwargs)
+            recorded["labels"] = labels
+            return labels, partition
+
+        monkeypatch.setattr(solar_module.Partition, "assign", recording)
+    solar = grown(sharing_model(share_radius), num_batches=4, width=1.5)
+    models_before = solar.num_models
+    X, Y = sine_batch(2.0, 4.5, n=16, seed=7)
+    solar.update(X, Y)
+    return solar, X, recorded.get("labels"), models_before
+
+
+def rows(X):
+    return {tuple(np.round(x, 12)) for x in np.asarray(X)}
+
+
+@pytest.mark.parametrize("share_radius", [1.5, 3.0])
+def test_share_radius_gives_each_existing_model_the_pairs_near_its_center(monkeypatch, share_radius):
+    counts_before = grown(sharing_model(share_radius), num_batches=4, width=1.5).pair_counts
+    solar, X, labels, models_before = shared_update(share_radius, monkeypatch)
+    near = solar_module.log_proximity(X, solar.centers[:models_before], solar.W) >= share_radius**2 * np.log(
+        solar.w_gen
+    )
+    assert near.any() and not np.all(near == (labels[:, None] == np.arange(models_before)))
+    for k in range(models_before):
+        learned = (labels == k) | near[:, k]
+        if learned.any():
+            assert rows(solar.local_models[k].X) == rows(X[learned])
+    # the shared pairs train the models and are counted where they were assigned only
+    opened = np.zeros(solar.num_models - models_before, dtype=int)
+    added = solar.pair_counts - np.concatenate([counts_before, opened])
+    assert added.sum() == X.shape[0]
+    np.testing.assert_array_equal(added, np.bincount(labels[labels >= 0], minlength=solar.num_models))
+
+
+def test_a_share_radius_that_reaches_no_pair_is_the_partition_and_a_wider_one_is_not():
+    alone, _, _, _ = shared_update(None)
+    tiny, _, _, _ = shared_update(1e-9)
+    wide, _, _, _ = shared_update(2.0)
+    assert_same_state(state_of(alone), state_of(tiny))
+    assert not np.array_equal(state_of(alone)[4], state_of(wide)[4])
+
+
+def test_an_infinite_share_radius_gives_every_existing_model_every_pair():
+    solar, X, _, models_before = shared_update(float("inf"))
+    for k in range(models_before):
+        assert rows(solar.local_models[k].X) == rows(X)
+
+
 def test_near_pair_joins_and_far_pair_opens_a_model():
     solar = SolarGP(num_inducing=8, w_gen=0.5, min_new_pairs=1, max_iters=MAX_ITERS, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, n=25))
@@ -598,6 +662,10 @@ def test_predict_shapes_and_positive_variance():
         ({"restricted_radius": 0.0}, "restricted_radius must be positive or None"),
         ({"restricted_radius": float("nan")}, "restricted_radius must be positive or None"),
         ({"restricted_radius": "wide"}, "restricted_radius must be a number"),
+        ({"share_radius": 0.0}, "share_radius must be positive or None"),
+        ({"share_radius": -1.0}, "share_radius must be positive or None"),
+        ({"share_radius": float("nan")}, "share_radius must be positive or None"),
+        ({"share_radius": "wide"}, "share_radius must be a number"),
         ({"weighting_variance": "noise"}, r"weighting_variance must be one of \('predictive', 'latent'\)"),
         ({"weighting_sharpness": 0.0}, "weighting_sharpness must be positive and finite, got 0.0"),
         ({"weighting_sharpness": float("inf")}, "weighting_sharpness must be positive and finite"),

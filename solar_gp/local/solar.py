@@ -28,7 +28,7 @@ from .inducing import (
     within_generation_distance,
 )
 from .mixture import WEIGHTING_RULES, WEIGHTING_VARIANCES, check_rule, mixture_predict
-from .partition import CAP_POLICIES, DROPPED, UNOPENED, Partition
+from .partition import CAP_POLICIES, DROPPED, UNOPENED, Partition, log_proximity
 from .snapshot import PredictorSnapshot
 
 logger = logging.getLogger(__name__)
@@ -131,6 +131,11 @@ class SolarGP:
         inducing inputs make a new model's prior and fill its inducing inputs; None: the generation
         distance ``d_gen``. Wider suits streams whose base model fits the domain, at a cost on
         workspace tours (docs/choices.md).
+    :param share_radius: None, or a positive number ``r`` (``inf``: every pair): every existing local
+        model also learns the pairs of an update within ``r d_gen`` of its center (W-distance), besides
+        the pairs assigned to it, as a receptive field learns every input that activates it; its center
+        and pair count follow its assigned pairs only. None: each pair goes to one local model (the
+        paper's partition). No effect at w_gen 0 or 1. See docs/choices.md.
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
         pairs of a model too small to open are learned by the base model only (a later update may open a
         model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
@@ -166,6 +171,7 @@ class SolarGP:
         new_model_hyperparameters: str = "base",
         new_model_noise: str = "median",
         restricted_radius: float | None = None,
+        share_radius: float | None = None,
         min_new_pairs: int | None = None,
         scale_outputs: bool = True,
         base_fallback: bool = True,
@@ -174,8 +180,9 @@ class SolarGP:
         noise_variance: float = 1e-2,
         seed: int | None = None,
     ):
-        if restricted_radius is not None and not as_real(restricted_radius, "restricted_radius") > 0:
-            raise ValueError(f"restricted_radius must be positive or None, got {restricted_radius!r}")
+        for name, radius in (("restricted_radius", restricted_radius), ("share_radius", share_radius)):
+            if radius is not None and not as_real(radius, name) > 0:
+                raise ValueError(f"{name} must be positive or None, got {radius!r}")
         w_gen, weighting_sharpness, inducing_refresh, noise_variance, fallback_distance = (
             as_real(value, name)
             for value, name in (
@@ -241,6 +248,7 @@ class SolarGP:
         self.new_model_hyperparameters = new_model_hyperparameters
         self.new_model_noise = new_model_noise
         self.restricted_radius = None if restricted_radius is None else float(restricted_radius)
+        self.share_radius = None if share_radius is None else float(share_radius)
         self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
         self.base_fallback = bool(base_fallback)
@@ -312,7 +320,8 @@ class SolarGP:
         """Learn a batch of new pairs (§III-2, §III-3).
 
         The base model is updated and optimised with every pair and W refreshed from it; each pair then
-        goes to its nearest local model or opens a new one (eq. 11); every local model that received
+        goes to its nearest local model or opens a new one (eq. 11), and under ``share_radius`` also to
+        every existing local model whose center is that near; every local model that received
         pairs is updated from its own previous state (a new one from the base model) and optimised.
         If anything fails, the exception propagates and the model is exactly as before.
 
@@ -345,8 +354,14 @@ class SolarGP:
         extents = np.concatenate(
             [state.extents, np.zeros((partition.num_models - len(local), *state.extents.shape[1:]))]
         )
-        for k in np.unique(labels[labels >= 0]):
-            Xk, Yk = X[labels == k], Y[labels == k]
+        shared = self._shared_pairs(X, partition.centers[: len(state.local)], W)
+        for k in range(partition.num_models):
+            receives = labels == k
+            if shared is not None and k < len(state.local):
+                receives |= shared[:, k]
+            if not receives.any():
+                continue
+            Xk, Yk = X[receives], Y[receives]
             is_new = k >= len(state.local)
             extents[k] = _grown_extent(None if is_new else extents[k], Xk)
             region = self._region(extents[k], W)
@@ -382,6 +397,13 @@ class SolarGP:
             num_unassigned=state.num_unassigned + int(np.sum(labels == UNOPENED)),
             rng=rng,
         )
+
+    def _shared_pairs(self, X: np.ndarray, centers: np.ndarray, W: np.ndarray) -> np.ndarray | None:
+        """[N, K] whether each of the pairs X [N, d] lies within ``share_radius`` generation distances of
+        each of the K existing models' ``centers`` [K, d]; None when no pair is shared."""
+        if self.share_radius is None or not 0.0 < self.w_gen < 1.0 or centers.shape[0] == 0:
+            return None
+        return log_proximity(X, centers, W) >= self.share_radius**2 * np.log(self.w_gen)
 
     def _new_model_noise(self, base: LazyOSGPR, local, counts: np.ndarray) -> float | None:
         """The noise variance a new local model starts from under ``new_model_noise`` (None: the base's)."""
