@@ -112,6 +112,37 @@ def test_a_share_radius_that_reaches_no_pair_is_the_partition_and_a_wider_one_is
     assert not np.array_equal(state_of(alone)[4], state_of(wide)[4])
 
 
+@pytest.mark.parametrize(
+    ("settings", "kept_out"),
+    [({"max_models": 5, "on_cap": "drop"}, solar_module.DROPPED), ({"min_new_pairs": 10}, None)],
+    ids=["dropped at a cap", "unopened"],
+)
+def test_share_radius_keeps_dropped_pairs_out_and_shares_unopened_ones(monkeypatch, settings, kept_out):
+    recorded = {}
+    original = solar_module.Partition.assign
+
+    def recording(self, *args, **kwargs):
+        recorded["labels"], partition = original(self, *args, **kwargs)
+        return recorded["labels"], partition
+
+    monkeypatch.setattr(solar_module.Partition, "assign", recording)
+    solar = grown(
+        SolarGP(num_inducing=6, w_gen=0.9, share_radius=float("inf"), max_iters=5, seed=0, **settings),
+        num_batches=4,
+        width=1.5,
+    )
+    models_before = solar.num_models
+    X = np.vstack([sine_batch(2.0, 3.0, n=8, seed=7)[0], sine_batch(9.0, 9.5, n=4, seed=8)[0]])
+    Y = np.hstack([np.sin(X), np.cos(X)])
+    solar.update(X, Y)
+    labels = recorded["labels"]
+    far = labels < 0
+    assert far.sum() == 4 and np.all(labels[far] == (solar_module.UNOPENED if kept_out is None else kept_out))
+    learned = ~far if kept_out is not None else np.ones(X.shape[0], dtype=bool)
+    for k in range(models_before):
+        assert rows(solar.local_models[k].X) == rows(X[learned])
+
+
 def test_an_infinite_share_radius_gives_every_existing_model_every_pair():
     solar, X, _, models_before = shared_update(float("inf"))
     for k in range(models_before):

@@ -133,13 +133,16 @@ class SolarGP:
         workspace tours (docs/choices.md).
     :param share_radius: None, or a positive number ``r`` (``inf``: every pair): every existing local
         model also learns the pairs of an update within ``r d_gen`` of its center (W-distance), besides
-        the pairs assigned to it, as a receptive field learns every input that activates it; its center
-        and pair count follow its assigned pairs only. None: each pair goes to one local model (the
-        paper's partition). No effect at w_gen 0 or 1. See docs/choices.md.
+        those assigned to it, as a receptive field learns every input that activates it: pairs assigned
+        to other models and pairs whose new model was too small to open (``min_new_pairs``), not pairs
+        dropped at a cap (``on_cap="drop"``). Its center and pair count follow its assigned pairs only.
+        None: each pair goes to one local model at most (the paper's partition). No effect at w_gen 0
+        or 1. See docs/choices.md.
     :param min_new_pairs: fewest pairs of one update a new local model must receive to be opened; the
-        pairs of a model too small to open are learned by the base model only (a later update may open a
-        model there). None: one more than a model's kernel and noise hyperparameters (d + 3 for an ARD
-        RBF kernel); 1 opens a model for any pair (the paper).
+        pairs of a model too small to open are learned by the base model only, and by the local models
+        within ``share_radius`` when it is set (a later update may open a model there). None: one more
+        than a model's kernel and noise hyperparameters (d + 3 for an ARD RBF kernel); 1 opens a model
+        for any pair (the paper).
     :param scale_outputs: learn ``Y / s``, ``s`` the root mean square of the initial outputs, and
         predict in the units of ``Y``: the fit is then the same at any output scale.
     :param base_fallback: also weigh the base model in the mixture, as an expert whose proximity at
@@ -358,7 +361,7 @@ class SolarGP:
         for k in range(partition.num_models):
             receives = labels == k
             if shared is not None and k < len(state.local):
-                receives |= shared[:, k]
+                receives |= shared[:, k] & (labels != DROPPED)
             if not receives.any():
                 continue
             Xk, Yk = X[receives], Y[receives]
