@@ -281,44 +281,48 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
     return SolarGP.load(path)
 
 
-def test_a_solar_gp_saved_before_version_8_gives_each_pair_to_one_model(tmp_path):
-    before = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+def saved_before(rewrite, path, **settings):
+    """A SolarGP of several local models (with ``settings``), the same saved, rewritten by ``rewrite``
+    and loaded, and the generator of their pairs: ``(model, loaded, rng)``."""
+    model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0, **settings)
     rng = np.random.default_rng(0)
-    before.initialize(*pairs(rng, 20))
-    before.update(*pairs(rng, 30))
-    assert before.num_models > 1
-    loaded = loaded_as_saved_before(before, as_saved_before_version_8, tmp_path / "solar_v7.npz")
-    assert loaded.share_radius is None
-    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
-    batch = pairs(rng, 12)
-    before.update(*batch)
-    loaded.update(*batch)
-    assert_same_prediction(before, loaded, X)
-    sharing = SolarGP(8, 0.9, share_radius=2.0)
+    model.initialize(*pairs(rng, 20))
+    model.update(*pairs(rng, 30))
+    assert model.num_models > 1
+    return model, loaded_as_saved_before(model, rewrite, path), rng
+
+
+def round_tripped(model: SolarGP) -> SolarGP:
     buffer = io.BytesIO()
-    sharing.save(buffer)
-    assert SolarGP.load(io.BytesIO(buffer.getvalue())).share_radius == 2.0
+    model.save(buffer)
+    return SolarGP.load(io.BytesIO(buffer.getvalue()))
+
+
+def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
+    """Both learn the same next batch of ``rng``'s pairs and then predict the same."""
+    batch = pairs(rng, 12)
+    model.update(*batch)
+    loaded.update(*batch)
+    assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+
+
+def test_a_solar_gp_saved_before_version_8_gives_each_pair_to_one_model(tmp_path):
+    before, loaded, rng = saved_before(as_saved_before_version_8, tmp_path / "solar_v7.npz")
+    assert loaded.share_radius is None
+    assert_update_alike(before, loaded, rng)
+    assert round_tripped(SolarGP(8, 0.9, share_radius=2.0)).share_radius == 2.0
 
 
 def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_path):
-    before = SolarGP(8, 0.9, weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0)
-    rng = np.random.default_rng(0)
-    before.initialize(*pairs(rng, 20))
-    before.update(*pairs(rng, 30))
-    assert before.num_models > 1
-    loaded = loaded_as_saved_before(before, as_saved_before_version_7, tmp_path / "solar_v6.npz")
+    before, loaded, rng = saved_before(
+        as_saved_before_version_7, tmp_path / "solar_v6.npz", weighting_sharpness=4.0
+    )
     assert loaded.weighting_sharpness == 4.0 != SolarGP(8).weighting_sharpness
     X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
     assert_same_prediction(before, loaded, X)
     assert_same_prediction(before.snapshot(), loaded.snapshot(), X)
-    batch = pairs(rng, 12)
-    before.update(*batch)
-    loaded.update(*batch)
-    assert_same_prediction(before, loaded, X)
-    sharper = SolarGP(8, 0.9, weighting_sharpness=3.0)
-    buffer = io.BytesIO()
-    sharper.save(buffer)
-    assert SolarGP.load(io.BytesIO(buffer.getvalue())).weighting_sharpness == 3.0
+    assert_update_alike(before, loaded, rng)
+    assert round_tripped(SolarGP(8, 0.9, weighting_sharpness=3.0)).weighting_sharpness == 3.0
 
 
 def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
