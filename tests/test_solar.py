@@ -58,22 +58,26 @@ def sharing_model(share_radius):
     return SolarGP(num_inducing=6, w_gen=0.9, share_radius=share_radius, min_new_pairs=1, max_iters=5, seed=0)
 
 
+def recorded_labels(monkeypatch) -> dict:
+    """A dict that holds, under ``"labels"``, the labels of the latest ``Partition.assign``."""
+    recorded = {}
+    original = solar_module.Partition.assign
+
+    def recording(self, *args, **kwargs):
+        recorded["labels"], partition = original(self, *args, **kwargs)
+        return recorded["labels"], partition
+
+    monkeypatch.setattr(solar_module.Partition, "assign", recording)
+    return recorded
+
+
 def shared_update(share_radius, monkeypatch=None):
     """A SolarGP grown over [0, 6) in five models, then updated with pairs across the second to fourth.
 
     :returns: ``(solar, X, labels, models_before)``: the batch X [N, 1], the partition's labels of the
         batch (recorded when ``monkeypatch`` is given, else None) and the number of models before it.
     """
-    recorded = {}
-    if monkeypatch is not None:
-        original = solar_module.Partition.assign
-
-        def recording(self, *args, **kwargs):
-            labels, partition = original(self, *args, **kwargs)
-            recorded["labels"] = labels
-            return labels, partition
-
-        monkeypatch.setattr(solar_module.Partition, "assign", recording)
+    recorded = {} if monkeypatch is None else recorded_labels(monkeypatch)
     solar = grown(sharing_model(share_radius), num_batches=4, width=1.5)
     models_before = solar.num_models
     X, Y = sine_batch(2.0, 4.5, n=16, seed=7)
@@ -118,14 +122,7 @@ def test_a_share_radius_that_reaches_no_pair_is_the_partition_and_a_wider_one_is
     ids=["dropped at a cap", "unopened"],
 )
 def test_share_radius_keeps_dropped_pairs_out_and_shares_unopened_ones(monkeypatch, settings, kept_out):
-    recorded = {}
-    original = solar_module.Partition.assign
-
-    def recording(self, *args, **kwargs):
-        recorded["labels"], partition = original(self, *args, **kwargs)
-        return recorded["labels"], partition
-
-    monkeypatch.setattr(solar_module.Partition, "assign", recording)
+    recorded = recorded_labels(monkeypatch)
     solar = grown(
         SolarGP(num_inducing=6, w_gen=0.9, share_radius=float("inf"), max_iters=5, seed=0, **settings),
         num_batches=4,
