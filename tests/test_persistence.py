@@ -222,55 +222,23 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
         PredictorSnapshot.load(old_snapshot)
 
 
-def as_saved_before_version_8(metadata, arrays):
-    """A SolarGP file's metadata as version 7 wrote it: without the setting version 8 added."""
-    metadata["format_version"] = 7
-    for name in persistence.SOLAR_BEFORE_VERSION_8["settings"]:
-        del metadata["SolarGP"]["settings"][name]
+def as_saved_before(version: int):
+    """A rewrite of a SolarGP file's metadata as format version ``version - 1`` wrote it: without the
+    settings added from ``version`` on (``persistence.SOLAR_SETTINGS_ADDED``) and, before version 3,
+    without the state field version 3 added."""
 
+    def rewrite(metadata, arrays):
+        metadata["format_version"] = version - 1
+        body = metadata["SolarGP"]
+        for added_in, settings in persistence.SOLAR_SETTINGS_ADDED:
+            if added_in >= version:
+                for name in settings:
+                    del body["settings"][name]
+        if version <= 3 and body["state"] is not None:
+            for name in persistence.SOLAR_BEFORE_VERSION_3["state"]:
+                del body["state"][name]
 
-def as_saved_before_version_7(metadata, arrays):
-    """A SolarGP file's metadata as version 6 wrote it: without the settings versions 7 and 8 added."""
-    as_saved_before_version_8(metadata, arrays)
-    metadata["format_version"] = 6
-    for name in persistence.SOLAR_BEFORE_VERSION_7["settings"]:
-        del metadata["SolarGP"]["settings"][name]
-
-
-def as_saved_before_version_6(metadata, arrays):
-    """A SolarGP file's metadata as version 5 wrote it: without the settings versions 6 to 8 added."""
-    as_saved_before_version_7(metadata, arrays)
-    metadata["format_version"] = 5
-    for name in persistence.BEFORE_VERSION_6:
-        del metadata["SolarGP"]["settings"][name]
-
-
-def as_saved_before_version_5(metadata, arrays):
-    """A SolarGP file's metadata as version 4 wrote it: without the settings versions 5 to 8 added."""
-    as_saved_before_version_6(metadata, arrays)
-    metadata["format_version"] = 4
-    for name in persistence.SOLAR_BEFORE_VERSION_5["settings"]:
-        del metadata["SolarGP"]["settings"][name]
-
-
-def as_saved_before_version_4(metadata, arrays):
-    """A SolarGP file's metadata as version 3 wrote it: without the settings versions 4 to 8 added."""
-    as_saved_before_version_5(metadata, arrays)
-    metadata["format_version"] = 3
-    for name in persistence.SOLAR_BEFORE_VERSION_4["settings"]:
-        del metadata["SolarGP"]["settings"][name]
-
-
-def as_saved_before_version_3(metadata, arrays):
-    """A SolarGP file's metadata as version 2 wrote it: without what versions 3 to 8 added."""
-    as_saved_before_version_4(metadata, arrays)
-    metadata["format_version"] = 2
-    body = metadata["SolarGP"]
-    for name in persistence.SOLAR_BEFORE_VERSION_3["settings"]:
-        del body["settings"][name]
-    if body["state"] is not None:
-        for name in persistence.SOLAR_BEFORE_VERSION_3["state"]:
-            del body["state"][name]
+    return rewrite
 
 
 def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
@@ -307,16 +275,14 @@ def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
 
 
 def test_a_solar_gp_saved_before_version_8_gives_each_pair_to_one_model(tmp_path):
-    before, loaded, rng = saved_before(as_saved_before_version_8, tmp_path / "solar_v7.npz")
+    before, loaded, rng = saved_before(as_saved_before(8), tmp_path / "solar_v7.npz")
     assert loaded.share_radius is None
     assert_update_alike(before, loaded, rng)
     assert round_tripped(SolarGP(8, 0.9, share_radius=2.0)).share_radius == 2.0
 
 
 def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_path):
-    before, loaded, rng = saved_before(
-        as_saved_before_version_7, tmp_path / "solar_v6.npz", weighting_sharpness=4.0
-    )
+    before, loaded, rng = saved_before(as_saved_before(7), tmp_path / "solar_v6.npz", weighting_sharpness=4.0)
     assert loaded.weighting_sharpness == 4.0 != SolarGP(8).weighting_sharpness
     X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
     assert_same_prediction(before, loaded, X)
@@ -333,7 +299,7 @@ def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_varia
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 30))
     assert before.num_models > 1
-    loaded = loaded_as_saved_before(before, as_saved_before_version_6, tmp_path / "solar_v5.npz")
+    loaded = loaded_as_saved_before(before, as_saved_before(6), tmp_path / "solar_v5.npz")
     assert loaded.weighting_variance == "predictive" and SolarGP(8).weighting_variance == "latent"
     X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
     assert_same_prediction(before, loaded, X)
@@ -374,7 +340,7 @@ def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generatio
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
-    loaded = loaded_as_saved_before(before, as_saved_before_version_5, tmp_path / "solar_v4.npz")
+    loaded = loaded_as_saved_before(before, as_saved_before(5), tmp_path / "solar_v4.npz")
     assert loaded.restricted_radius is None
     batch = pairs(rng, 30)
     before.update(*batch)
@@ -401,7 +367,7 @@ def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
-    loaded = loaded_as_saved_before(before, as_saved_before_version_4, tmp_path / "solar_v3.npz")
+    loaded = loaded_as_saved_before(before, as_saved_before(4), tmp_path / "solar_v3.npz")
     assert loaded.new_model_noise == "base" and SolarGP(8).new_model_noise == "median"
     batch = pairs(rng, 30)
     before.update(*batch)
@@ -425,7 +391,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
-    loaded = loaded_as_saved_before(before, as_saved_before_version_3, tmp_path / "solar_v2.npz")
+    loaded = loaded_as_saved_before(before, as_saved_before(3), tmp_path / "solar_v2.npz")
     assert (loaded.new_model_hyperparameters, loaded.min_new_pairs, loaded.fallback_distance) == (
         "learned",
         1,
@@ -438,7 +404,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
     before.update(*batch)
     loaded.update(*batch)
     assert_same_prediction(before, loaded, X)
-    untrained = loaded_as_saved_before(SolarGP(8), as_saved_before_version_3, tmp_path / "untrained_v2.npz")
+    untrained = loaded_as_saved_before(SolarGP(8), as_saved_before(3), tmp_path / "untrained_v2.npz")
     assert untrained.min_new_pairs == 1
 
 
