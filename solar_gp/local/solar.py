@@ -357,11 +357,11 @@ class SolarGP:
         extents = np.concatenate(
             [state.extents, np.zeros((partition.num_models - len(local), *state.extents.shape[1:]))]
         )
-        shared = self._shared_pairs(X, partition.centers[: len(state.local)], W)
+        shared = self._shared_pairs(X, labels, partition.centers[: len(state.local)], W)
         for k in range(partition.num_models):
             receives = labels == k
             if shared is not None and k < len(state.local):
-                receives |= shared[:, k] & (labels != DROPPED)
+                receives |= shared[:, k]
             if not receives.any():
                 continue
             Xk, Yk = X[receives], Y[receives]
@@ -401,12 +401,16 @@ class SolarGP:
             rng=rng,
         )
 
-    def _shared_pairs(self, X: np.ndarray, centers: np.ndarray, W: np.ndarray) -> np.ndarray | None:
-        """[N, K] whether each of the pairs X [N, d] lies within ``share_radius`` generation distances of
-        each of the K existing models' ``centers`` [K, d]; None when no pair is shared."""
+    def _shared_pairs(
+        self, X: np.ndarray, labels: np.ndarray, centers: np.ndarray, W: np.ndarray
+    ) -> np.ndarray | None:
+        """[N, K] whether each of the pairs X [N, d] (``labels`` [N] from the partition) is shared with
+        each of the K existing models of ``centers`` [K, d]: within ``share_radius`` generation
+        distances of its center and not dropped at a cap. None when no pair is shared."""
         if self.share_radius is None or not 0.0 < self.w_gen < 1.0 or centers.shape[0] == 0:
             return None
-        return log_proximity(X, centers, W) >= self.share_radius**2 * np.log(self.w_gen)
+        near = log_proximity(X, centers, W) >= self.share_radius**2 * np.log(self.w_gen)
+        return near & (labels != DROPPED)[:, None]
 
     def _new_model_noise(self, base: LazyOSGPR, local, counts: np.ndarray) -> float | None:
         """The noise variance a new local model starts from under ``new_model_noise`` (None: the base's)."""
