@@ -40,11 +40,11 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 8
+FORMAT_VERSION = 9
 READABLE_VERSIONS = {
-    "OSGPR": (1, 2, 3, 4, 5, 6, 7, 8),
-    "SolarGP": (1, 2, 3, 4, 5, 6, 7, 8),
-    "PredictorSnapshot": (2, 3, 4, 5, 6, 7, 8),
+    "OSGPR": (1, 2, 3, 4, 5, 6, 7, 8, 9),
+    "SolarGP": (1, 2, 3, 4, 5, 6, 7, 8, 9),
+    "PredictorSnapshot": (2, 3, 4, 5, 6, 7, 8, 9),
 }
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
@@ -52,7 +52,7 @@ Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_
 SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`),
 version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 another SolarGP setting
 (:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already), version 8
-another (:data:`SOLAR_BEFORE_VERSION_8`)."""
+another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -82,6 +82,10 @@ SOLAR_BEFORE_VERSION_8 = {"settings": {"share_radius": None}}
 """What a SolarGP saved before format version 8 did without the setting that version added: each pair
 went to one local model."""
 
+SOLAR_BEFORE_VERSION_9 = {"settings": {"base_collapse_guard": False}}
+"""What a SolarGP saved before format version 9 did without the setting that version added: every
+optimum of the base model was kept."""
+
 SOLAR_SETTINGS_ADDED = (
     (3, SOLAR_BEFORE_VERSION_3["settings"]),
     (4, SOLAR_BEFORE_VERSION_4["settings"]),
@@ -89,6 +93,7 @@ SOLAR_SETTINGS_ADDED = (
     (6, BEFORE_VERSION_6),
     (7, SOLAR_BEFORE_VERSION_7["settings"]),
     (8, SOLAR_BEFORE_VERSION_8["settings"]),
+    (9, SOLAR_BEFORE_VERSION_9["settings"]),
 )
 """The format version that added each group of SolarGP settings, and the values a file saved before it
 loads with (what the model did then)."""

@@ -208,6 +208,25 @@ def test_other_kernels_are_built_at_once_and_trained_by_gpy(make_kernel):
     assert solar._state.base.is_built and all(m.is_built for m in solar._state.local)
 
 
+@pytest.mark.parametrize(
+    "make_kernel, prior_variance",
+    [
+        (lambda: GPy.kern.RBF(2, ARD=True), 1.0),
+        (lambda: GPy.kern.Matern52(2, variance=2.5) + GPy.kern.White(2, variance=0.5), 3.0),
+    ],
+    ids=["rbf", "sum"],
+)
+def test_the_signal_variance_is_the_prior_variance_of_f_at_the_inducing_inputs(make_kernel, prior_variance):
+    X, Y = sine_data(20, d=2, r=2, seed=0)
+    model = LazyOSGPR(OSGPR(X, Y, make_kernel(), X[:6], likelihood=GPy.likelihoods.Gaussian(variance=0.1)))
+    following = model.update(*sine_data(10, d=2, r=2, seed=1))
+    for lazy in (model, following):
+        assert lazy.signal_variance == pytest.approx(prior_variance, rel=1e-12)
+        assert lazy.signal_variance == pytest.approx(
+            np.mean(lazy.model.kern.Kdiag(lazy.model.Z.values)), rel=1e-12
+        )
+
+
 def test_without_the_lean_path_every_model_is_built():
     X, Y = sine_data(20, d=2, r=2, seed=0)
     first = LazyOSGPR(OSGPR(X, Y, GPy.kern.RBF(2, ARD=True), X[:6]))

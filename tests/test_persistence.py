@@ -274,6 +274,14 @@ def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
     assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
 
 
+def test_a_solar_gp_saved_before_version_9_keeps_every_optimum_of_its_base_model(tmp_path):
+    rewrite, path = as_saved_before(9), tmp_path / "solar_v8.npz"
+    before, loaded, rng = saved_before(rewrite, path, base_collapse_guard=False)
+    assert loaded.base_collapse_guard is False and SolarGP(8).base_collapse_guard is True
+    assert_update_alike(before, loaded, rng)
+    assert round_tripped(SolarGP(8, 0.9)).base_collapse_guard is True
+
+
 def test_a_solar_gp_saved_before_version_8_gives_each_pair_to_one_model(tmp_path):
     before, loaded, rng = saved_before(as_saved_before(8), tmp_path / "solar_v7.npz")
     assert loaded.share_radius is None
@@ -520,7 +528,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 8",
+        "format version 99; this package .* reads versions 1 to 9",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

@@ -534,6 +534,64 @@ def test_holding_a_new_models_hyperparameters_keeps_what_the_caller_fixed():
     assert not new.likelihood.variance._has_fixes()
 
 
+# ---------------------------------------------------------------- the base model's collapse to noise
+
+
+def kernel_and_noise(model):
+    """The kernel's and the noise's parameters of a GPy model, as one array."""
+    return np.concatenate([model.kern.param_array, model.likelihood.param_array])
+
+
+def noise_after_signal(base_collapse_guard, *, first_noise=0.01, loud=5.0):
+    """A SolarGP initialised on a sine with noise ``first_noise``, then updated with white noise of
+    standard deviation ``loud`` over the same inputs. Returns (model, base before the update, batch X)."""
+    rng = np.random.default_rng(0)
+    X0 = np.linspace(0.0, 3.0, 30)[:, None]
+    solar = SolarGP(
+        num_inducing=5, w_gen=0.5, base_collapse_guard=base_collapse_guard, max_iters=MAX_ITERS, seed=0
+    )
+    solar.initialize(X0, np.sin(2 * X0) + first_noise * rng.standard_normal(X0.shape))
+    before = solar.base_model.copy()
+    X1 = rng.uniform(0.0, 3.0, (40, 1))
+    solar.update(X1, loud * rng.standard_normal(X1.shape))
+    return solar, before, X1
+
+
+def signal_over_noise(model):
+    return model.kern.variance.item() / model.likelihood.variance.item()
+
+
+def test_without_the_guard_loud_noise_makes_the_base_explain_its_outputs_as_noise():
+    solar, before, _ = noise_after_signal(False)
+    assert signal_over_noise(before) > 1.0 > 10.0 * signal_over_noise(solar.base_model)
+
+
+def test_the_guard_holds_the_base_kernel_and_noise_when_its_optimum_explains_the_outputs_as_noise(caplog):
+    with caplog.at_level(logging.INFO, logger="solar_gp.local.solar"):
+        solar, before, X1 = noise_after_signal(True)
+    base = solar.base_model
+    np.testing.assert_array_equal(kernel_and_noise(base), kernel_and_noise(before))
+    starts = np.vstack([before.Z.values, X1])  # where its inducing inputs could start from
+    at_a_start = np.all(np.isclose(base.Z.values[:, None], starts[None]), axis=2).any(axis=1)
+    assert not at_a_start.all()  # its inducing inputs were still optimised
+    assert "explains its outputs as noise" in caplog.text
+    assert all(not parameter.is_fixed for parameter in base.flattened_parameters)  # nothing left fixed
+
+
+def test_the_guard_leaves_a_base_that_explained_its_outputs_as_noise_before_the_update():
+    guarded, before, _ = noise_after_signal(True, first_noise=3.0)
+    unguarded, _, _ = noise_after_signal(False, first_noise=3.0)
+    assert signal_over_noise(before) < 1.0  # noise from the start: nothing collapsed
+    assert_same_state(state_of(guarded), state_of(unguarded))
+
+
+def test_the_guard_changes_nothing_where_the_base_keeps_explaining_its_outputs_as_signal():
+    guarded = grown(SolarGP(num_inducing=6, w_gen=0.9, max_iters=5, seed=0), num_batches=4)
+    unguarded = grown(SolarGP(num_inducing=6, w_gen=0.9, base_collapse_guard=False, max_iters=5, seed=0), 4)
+    assert signal_over_noise(guarded.base_model) > 1.0
+    assert_same_state(state_of(guarded), state_of(unguarded))
+
+
 def test_a_new_model_opens_only_with_more_pairs_than_hyperparameters_by_default():
     solar = SolarGP(num_inducing=6, w_gen=0.5, max_iters=MAX_ITERS, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, n=25))
@@ -681,6 +739,7 @@ def test_predict_shapes_and_positive_variance():
         ({"inducing_region": "yes"}, "inducing_region"),
         ({"scale_outputs": 1}, "scale_outputs"),
         ({"base_fallback": None}, "base_fallback"),
+        ({"base_collapse_guard": "yes"}, "base_collapse_guard must be True or False"),
         ({"new_model_hyperparameters": "fixed"}, "new_model_hyperparameters must be one of"),
         ({"new_model_noise": "smallest"}, "new_model_noise must be one of"),
         ({"min_new_pairs": 0}, "min_new_pairs"),

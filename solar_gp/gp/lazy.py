@@ -171,6 +171,15 @@ class LazyOSGPR:
         return RBFParameters(float(parameters[layout.variance]), parameters[layout.lengthscale].copy())
 
     @property
+    def signal_variance(self) -> float:
+        """The prior variance of f: the RBF kernel's variance, or (another kernel) the mean of its
+        diagonal at the inducing inputs."""
+        rbf = self.rbf
+        if rbf is not None:
+            return rbf.variance
+        return float(np.mean(self._model.kern.Kdiag(self._model.Z.values)))
+
+    @property
     def posterior(self):
         """The posterior at the current parameters (a :class:`~solar_gp.gp.inference.StreamingPosterior`)."""
         if self.is_built:

@@ -145,6 +145,12 @@ class SolarGP:
         for any pair (the paper).
     :param scale_outputs: learn ``Y / s``, ``s`` the root mean square of the initial outputs, and
         predict in the units of ``Y``: the fit is then the same at any output scale.
+    :param base_collapse_guard: when an update's optimisation leaves the base model explaining its
+        outputs as noise (a signal variance below its noise variance) where before the update it did
+        not, redo that update with the base's kernel and noise held (its inducing inputs still
+        optimised). The base's lengthscales are the metric of the partition and the mixture, and a base
+        fitted to noise moves them far from where the local models were placed. False: every optimum
+        is kept (the paper). See docs/choices.md.
     :param base_fallback: also weigh the base model in the mixture, as an expert whose proximity at
         every query is that of a point at ``fallback_distance`` times the generation distance ``d_gen``
         (at 1, ``w_gen``: the proximity of a pair that just opens a model).
@@ -177,6 +183,7 @@ class SolarGP:
         share_radius: float | None = None,
         min_new_pairs: int | None = None,
         scale_outputs: bool = True,
+        base_collapse_guard: bool = True,
         base_fallback: bool = True,
         fallback_distance: float = 1.0,
         max_iters: int = 10,
@@ -226,6 +233,7 @@ class SolarGP:
         for name, flag in (
             ("inducing_region", inducing_region),
             ("scale_outputs", scale_outputs),
+            ("base_collapse_guard", base_collapse_guard),
             ("base_fallback", base_fallback),
         ):
             if not isinstance(flag, bool | np.bool_):
@@ -254,6 +262,7 @@ class SolarGP:
         self.share_radius = None if share_radius is None else float(share_radius)
         self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
+        self.base_collapse_guard = bool(base_collapse_guard)
         self.base_fallback = bool(base_fallback)
         self.fallback_distance = float(fallback_distance)
         self.max_iters = int(max_iters)
@@ -337,13 +346,7 @@ class SolarGP:
         matching_rows(X, Y)
         Y = Y / state.output_scale
         rng = copy.deepcopy(state.rng)
-        base = self._optimized(
-            state.base.update(
-                X,
-                Y,
-                Z=next_inducing_inputs(state.base.Z, X, self.base_inducing, self.inducing_refresh, rng),
-            )
-        )
+        base = self._updated_base(state.base, X, Y, rng)
         W = _model_metric(base)
         labels, partition = state.partition.assign(
             X,
@@ -400,6 +403,21 @@ class SolarGP:
             num_unassigned=state.num_unassigned + int(np.sum(labels == UNOPENED)),
             rng=rng,
         )
+
+    def _updated_base(self, base: LazyOSGPR, X: np.ndarray, Y: np.ndarray, rng) -> LazyOSGPR:
+        """The base model updated with the batch (X, Y) and optimised, under ``base_collapse_guard``
+        again with its kernel and noise held if the optimum explains the outputs as noise."""
+        Z = next_inducing_inputs(base.Z, X, self.base_inducing, self.inducing_refresh, rng)
+        updated = self._optimized(base.update(X, Y, Z=Z))
+        if not (self.base_collapse_guard and collapsed_to_noise(base, updated)):
+            return updated
+        logger.info(
+            "the base model's optimum explains its outputs as noise (signal / noise variance %.3g, "
+            "%.3g before the update): this update holds its kernel and noise",
+            updated.signal_variance / updated.noise_variance,
+            base.signal_variance / base.noise_variance,
+        )
+        return self._optimized(base.update(X, Y, Z=Z), hyperparameters=False)
 
     def _shared_pairs(
         self, X: np.ndarray, labels: np.ndarray, centers: np.ndarray, W: np.ndarray
@@ -715,6 +733,12 @@ def mixture_rule(
     if w_gen <= 0.0:
         return "precision", 1.0
     return "precision", sharpness / -np.log(w_gen)
+
+
+def collapsed_to_noise(before: LazyOSGPR, after: LazyOSGPR) -> bool:
+    """Whether ``after`` explains its outputs as noise (its signal variance below its noise variance)
+    where ``before``, the model it was updated from, did not."""
+    return after.signal_variance < after.noise_variance and before.signal_variance >= before.noise_variance
 
 
 def held_out_log_density(model: LazyOSGPR, X: np.ndarray, Y: np.ndarray) -> float:
