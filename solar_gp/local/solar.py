@@ -331,11 +331,13 @@ class SolarGP:
     def update(self, X, Y) -> None:
         """Learn a batch of new pairs (§III-2, §III-3).
 
-        The base model is updated and optimised with every pair and W refreshed from it; each pair then
-        goes to its nearest local model or opens a new one (eq. 11), and under ``share_radius`` also to
-        every existing local model whose center is that near; every local model that received
-        pairs is updated from its own previous state (a new one from the base model) and optimised.
-        If anything fails, the exception propagates and the model is exactly as before.
+        The base model is updated and optimised with every pair (under ``base_collapse_guard`` again,
+        its kernel and noise held, if the optimum explains the outputs as noise) and W refreshed from
+        it; each pair then goes to its nearest local model or opens a new one (eq. 11), and under
+        ``share_radius`` also to every existing local model whose center is that near; every local
+        model that received pairs is updated from its own previous state (a new one from the base
+        model) and optimised. If anything fails, the exception propagates and the model is exactly as
+        before.
 
         :param X: [N, d] new inputs.
         :param Y: [N, R] new outputs.
