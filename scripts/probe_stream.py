@@ -4,7 +4,9 @@
 
 Prints every fourth update (and the last): the update's index, the number of local models, the base
 model's lengthscales, kernel and noise variances (of Y / s), and the test RMSE of the base model alone
-and of the mixture, in the units of the outputs. A development aid behind docs/choices.md.
+and of the mixture, in the units of the outputs; then how many of the stream's pairs the local models
+hold, and how many only the base model learned (``SolarGP.num_unassigned``: too few of an update's pairs
+to open a model). A development aid behind docs/choices.md.
 """
 
 import sys
@@ -37,6 +39,11 @@ def main():
                 f"base {base_rmse:.4f} solar {rmse:.4f}",
                 flush=True,
             )
+    total = sum(X.shape[0] for X, _ in batches)
+    print(
+        f"local models hold {int(model.pair_counts.sum())} of {total} pairs; "
+        f"{model.num_unassigned} only in the base model (too few to open a model)"
+    )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,84 @@
+"""Where a teleoperated scenario's frozen-pass error lies: near the positions trained on, or away from them.
+
+    python scripts/teleop_coverage.py SCENARIO [--seeds 0 1 2] [--radius 0.01] [--jobs 2]
+        [--set KEY=VALUE ...]
+
+Runs the scenario's SOLAR-GP case (its defaults, the scenario's own arguments, then ``--set``) once per
+seed and splits the frozen pass's waypoints by their distance to the nearest end-effector position the
+arm reached during training. Prints per seed: the frozen-pass and first-pass RMSE, the number of
+waypoints farther than ``radius`` from every training position, the RMSE over the waypoints within and
+beyond it, and the share of the frozen pass's squared error beyond it (all in mm). A first pass that
+strays from the path leaves parts of it without training pairs, and the frozen pass is then judged where
+the model never saw data. A development aid behind docs/choices.md.
+"""
+
+import argparse
+import warnings
+
+import numpy as np
+import yaml
+from joblib import Parallel, delayed
+from scipy.spatial.distance import cdist
+
+from solar_gp.encoding import AngleEncoder
+from solar_gp.experiment.runner import ModelConfig, build_model, build_robot, build_waypoints, run_case
+from solar_gp.experiment.scenarios import load_scenarios
+
+
+def coverage(name, seed, settings, radius):
+    """``(seed, frozen, first pass, number beyond, number of waypoints, RMSE within, RMSE beyond,
+    share beyond)`` for one seed of the teleoperated scenario ``name``; errors in mm."""
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
+    scenario = load_scenarios([name])[0]
+    task = scenario.teleop
+    config = ModelConfig("solar", {"num_inducing": scenario.num_inducing, **scenario.solar, **settings})
+    model = build_model(config, seed)
+    result = run_case(task.case(scenario.name, config), seed, regressor=model)
+    robot = build_robot(task.robot)
+    waypoints = build_waypoints(task.trajectory, robot.fk(np.asarray(task.q0, dtype=float)[np.newaxis, :])[0])
+    q = robot.clip(AngleEncoder(robot.num_joints).decode(model.predict(waypoints)[0]))
+    errors = 1e3 * np.linalg.norm(robot.fk(q) - waypoints, axis=1)
+    trained = result.reached[result.pass_index < result.pass_index.max()]
+    beyond = cdist(waypoints, trained).min(axis=1) > radius
+    summary = result.summary()
+    return (
+        seed,
+        1e3 * summary["frozen_rmse"],
+        1e3 * summary["first_pass_rmse"],
+        int(beyond.sum()),
+        beyond.size,
+        _rmse(errors[~beyond]),
+        _rmse(errors[beyond]),
+        float(np.sum(errors[beyond] ** 2) / np.sum(errors**2)),
+    )
+
+
+def _rmse(errors):
+    return float(np.sqrt(np.mean(errors**2))) if errors.size else float("nan")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--radius", type=float, default=0.01, help="metres (default 0.01)")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", nargs="+", default=[], metavar="KEY=VALUE", help="SolarGP options")
+    args = parser.parse_args()
+    if load_scenarios([args.scenario])[0].kind != "teleop":
+        parser.error(f"{args.scenario} is not a teleoperated scenario")
+    settings = {key: yaml.safe_load(value) for key, value in (pair.split("=", 1) for pair in args.set)}
+    rows = Parallel(n_jobs=args.jobs)(
+        delayed(coverage)(args.scenario, seed, settings, args.radius) for seed in args.seeds
+    )
+    mm = 1e3 * args.radius
+    print(f"| seed | frozen | first pass | beyond {mm:g} mm | RMSE within | RMSE beyond | share beyond |")
+    print("|---|---|---|---|---|---|---|")
+    for seed, frozen, first, num_beyond, num, within, far, share in rows:
+        cells = [f"{frozen:.2f}", f"{first:.1f}", f"{num_beyond}/{num}"]
+        cells += [f"{within:.2f}", f"{far:.2f}", f"{share:.2f}"]
+        print(f"| {seed} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
