@@ -20,26 +20,25 @@ import yaml
 from joblib import Parallel, delayed
 from scipy.spatial.distance import cdist
 
-from solar_gp.encoding import AngleEncoder
-from solar_gp.experiment.runner import ModelConfig, build_model, build_robot, build_waypoints, run_case
+from solar_gp.experiment.runner import ModelConfig, build_model, run_case
 from solar_gp.experiment.scenarios import load_scenarios
+from solar_gp.metrics import rmse
 
 
 def coverage(name, seed, settings, radius):
     """``(seed, frozen, first pass, number beyond, number of waypoints, RMSE within, RMSE beyond,
-    share beyond)`` for one seed of the teleoperated scenario ``name``; errors in mm."""
+    share beyond)`` for one seed of the teleoperated scenario ``name``, from the run's own frozen pass;
+    errors in mm."""
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     scenario = load_scenarios([name])[0]
-    task = scenario.teleop
     config = ModelConfig("solar", {"num_inducing": scenario.num_inducing, **scenario.solar, **settings})
-    model = build_model(config, seed)
-    result = run_case(task.case(scenario.name, config), seed, regressor=model)
-    robot = build_robot(task.robot)
-    waypoints = build_waypoints(task.trajectory, robot.fk(np.asarray(task.q0, dtype=float)[np.newaxis, :])[0])
-    q = robot.clip(AngleEncoder(robot.num_joints).decode(model.predict(waypoints)[0]))
-    errors = 1e3 * np.linalg.norm(robot.fk(q) - waypoints, axis=1)
-    trained = result.reached[result.pass_index < result.pass_index.max()]
-    beyond = cdist(waypoints, trained).min(axis=1) > radius
+    result = run_case(scenario.teleop.case(scenario.name, config), seed, regressor=build_model(config, seed))
+    if not result.frozen_pass:
+        raise ValueError(f"{name} has no frozen pass to split")
+    frozen = result.pass_index == result.num_train_passes
+    errors = 1e3 * result.errors[frozen]
+    trained = result.reached[result.pass_index < result.num_train_passes]
+    beyond = cdist(result.targets[frozen], trained).min(axis=1) > radius
     summary = result.summary()
     return (
         seed,
@@ -54,7 +53,8 @@ def coverage(name, seed, settings, radius):
 
 
 def _rmse(errors):
-    return float(np.sqrt(np.mean(errors**2))) if errors.size else float("nan")
+    """:func:`~solar_gp.metrics.rmse`, NaN over no waypoints."""
+    return rmse(errors) if errors.size else float("nan")
 
 
 def main():
