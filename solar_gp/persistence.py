@@ -42,9 +42,9 @@ logger = logging.getLogger(__name__)
 FORMAT_NAME = "solar_gp model"
 FORMAT_VERSION = 9
 READABLE_VERSIONS = {
-    "OSGPR": (1, 2, 3, 4, 5, 6, 7, 8, 9),
-    "SolarGP": (1, 2, 3, 4, 5, 6, 7, 8, 9),
-    "PredictorSnapshot": (2, 3, 4, 5, 6, 7, 8, 9),
+    "OSGPR": tuple(range(1, FORMAT_VERSION + 1)),
+    "SolarGP": tuple(range(1, FORMAT_VERSION + 1)),
+    "PredictorSnapshot": tuple(range(2, FORMAT_VERSION + 1)),
 }
 """The format versions each kind of object is read from: version 2 changed only how a snapshot is stored
 (its kernels as plain arrays), so model files of version 1 still load; snapshots of version 1 do not.
