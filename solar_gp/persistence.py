@@ -40,7 +40,7 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 9
+FORMAT_VERSION = 10
 READABLE_VERSIONS = {
     "OSGPR": tuple(range(1, FORMAT_VERSION + 1)),
     "SolarGP": tuple(range(1, FORMAT_VERSION + 1)),
@@ -52,7 +52,8 @@ Version 3 added SolarGP settings and a state field (:data:`SOLAR_BEFORE_VERSION_
 SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLAR_BEFORE_VERSION_5`),
 version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 another SolarGP setting
 (:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already), version 8
-another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`)."""
+another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`), version 10
+another and a state field, also a snapshot's (:data:`BEFORE_VERSION_10`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -86,6 +87,10 @@ SOLAR_BEFORE_VERSION_9 = {"settings": {"base_collapse_guard": False}}
 """What a SolarGP saved before format version 9 did without the setting that version added: every
 optimum of the base model was kept."""
 
+BEFORE_VERSION_10 = {"settings": {"center_outputs": False}, "state": ("output_offset",)}
+"""What a SolarGP or a snapshot saved before format version 10 did without the setting and the state
+field (an array) that version added: outputs were not centered, their offset zero."""
+
 SOLAR_SETTINGS_ADDED = (
     (3, SOLAR_BEFORE_VERSION_3["settings"]),
     (4, SOLAR_BEFORE_VERSION_4["settings"]),
@@ -94,6 +99,7 @@ SOLAR_SETTINGS_ADDED = (
     (7, SOLAR_BEFORE_VERSION_7["settings"]),
     (8, SOLAR_BEFORE_VERSION_8["settings"]),
     (9, SOLAR_BEFORE_VERSION_9["settings"]),
+    (10, BEFORE_VERSION_10["settings"]),
 )
 """The format version that added each group of SolarGP settings, and the values a file saved before it
 loads with (what the model did then)."""
@@ -522,9 +528,17 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     if state is None:
         return model
     names = [field.name for field in dataclasses.fields(_State)]
-    if not isinstance(state, dict) or set(state) != set(names):
+    missing = (
+        []
+        if version >= 10 or not isinstance(state, dict)
+        else sorted(set(BEFORE_VERSION_10["state"]) - set(state))
+    )
+    if not isinstance(state, dict) or set(state) | set(missing) != set(names):
         raise ValueError(f"the state must hold exactly the fields {names}")
-    fields = {name: _decode_value(state[name], reader) for name in names}
+    fields = {name: _decode_value(state[name], reader) for name in names if name not in missing}
+    if missing:
+        base = fields["base"]
+        fields["output_offset"] = np.zeros(base.output_dim) if isinstance(base, OSGPR) else None
     _check_solar_state(fields)
     fields["base"], fields["local"] = _lazy(fields["base"]), _lazy(fields["local"])
     model._state = _State(**fields)
@@ -568,6 +582,13 @@ def _check_solar_state(fields: dict) -> None:
         for model in (base, *local):
             if (model.input_dim, model.output_dim) != (partition.input_dim, base.output_dim):
                 raise ValueError("the models' input and output dimensions do not agree")
+        offset = fields.get("output_offset")
+        if not (
+            isinstance(offset, np.ndarray)
+            and offset.shape == (base.output_dim,)
+            and np.all(np.isfinite(offset))
+        ):
+            raise ValueError(f"the output offset must be {base.output_dim} finite numbers")
 
 
 def _encode_value(value, writer: _Writer, name: str) -> dict:
@@ -659,6 +680,7 @@ def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
                 _encode_gpy(kern, writer, f"snapshot.kernel.{k}") for k, kern in enumerate(state["_kernels"])
             ],
         }
+    meta["output_offset"] = writer.add("snapshot.output_offset", state["_output_offset"])
     meta["mixture"] = {
         "weighting": snapshot.weighting,
         "top_k": snapshot.top_k,
@@ -682,6 +704,11 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
     mixture = _field(meta, "mixture", dict)
     if reader.metadata["format_version"] < 6:
         mixture = BEFORE_VERSION_6 | mixture
+    output_offset = (
+        reader.array(_field(meta, "output_offset", str), 1)
+        if reader.metadata["format_version"] >= 10
+        else None
+    )
     common = dict(
         centers=arrays["centers"],
         W=arrays["W"],
@@ -689,6 +716,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         woodbury_vector=[v[:m] for v, m in zip(vectors, sizes)],
         woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
         noise_variance=arrays["noise_variance"],
+        output_offset=output_offset,
         **mixture,
     )
     kernel = _field(meta, "kernel", dict)

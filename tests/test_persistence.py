@@ -224,8 +224,8 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
 
 def as_saved_before(version: int):
     """A rewrite of a SolarGP file's metadata as format version ``version - 1`` wrote it: without the
-    settings added from ``version`` on (``persistence.SOLAR_SETTINGS_ADDED``) and, before version 3,
-    without the state field version 3 added."""
+    settings added from ``version`` on (``persistence.SOLAR_SETTINGS_ADDED``) and without the state
+    fields of versions 3 and 10 when it is older."""
 
     def rewrite(metadata, arrays):
         metadata["format_version"] = version - 1
@@ -236,6 +236,9 @@ def as_saved_before(version: int):
                     del body["settings"][name]
         if version <= 3 and body["state"] is not None:
             for name in persistence.SOLAR_BEFORE_VERSION_3["state"]:
+                del body["state"][name]
+        if version <= 10 and body["state"] is not None:
+            for name in persistence.BEFORE_VERSION_10["state"]:
                 del body["state"][name]
 
     return rewrite
@@ -272,6 +275,53 @@ def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
     model.update(*batch)
     loaded.update(*batch)
     assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+
+
+def test_a_solar_gp_saved_before_version_10_does_not_center_its_outputs(tmp_path):
+    before, loaded, rng = saved_before(as_saved_before(10), tmp_path / "solar_v9.npz")
+    assert loaded.center_outputs is False
+    np.testing.assert_array_equal(loaded.output_offset, np.zeros(2))
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(before, loaded, X)
+    assert_same_prediction(before.snapshot(), loaded.snapshot(), X)
+    assert_update_alike(before, loaded, rng)
+
+
+def test_a_solar_gp_with_centered_outputs_is_saved_with_its_offset(tmp_path):
+    model = SolarGP(8, 0.9, center_outputs=True, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    X0, Y0 = pairs(rng, 20)
+    model.initialize(X0, Y0 + [3.0, -2.0])
+    X1, Y1 = pairs(rng, 30)
+    model.update(X1, Y1 + [3.0, -2.0])
+    loaded = round_tripped(model)
+    assert loaded.center_outputs is True
+    np.testing.assert_array_equal(loaded.output_offset, (Y0 + [3.0, -2.0]).mean(axis=0))
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(model, loaded, X)
+    buffer = io.BytesIO()
+    model.snapshot().save(buffer)
+    snapshot = PredictorSnapshot.load(io.BytesIO(buffer.getvalue()))
+    np.testing.assert_array_equal(snapshot.output_offset, model.output_offset)
+    assert_same_prediction(model.snapshot(), snapshot, X)
+
+
+def test_a_snapshot_saved_before_version_10_has_no_output_offset(tmp_path):
+    buffer = io.BytesIO()
+    trained_solar().snapshot().save(buffer)
+
+    def as_version_9(metadata, arrays):
+        metadata["format_version"] = 9
+        name = metadata["PredictorSnapshot"].pop("output_offset")
+        del arrays[name], metadata["arrays"][name]
+
+    path = tmp_path / "snapshot_v9.npz"
+    path.write_bytes(rewritten(buffer.getvalue(), as_version_9))
+    loaded = PredictorSnapshot.load(path)
+    np.testing.assert_array_equal(loaded.output_offset, np.zeros(2))
+    assert_same_prediction(
+        trained_solar().snapshot(), loaded, np.random.default_rng(8).uniform(-2, 2, (6, 2))
+    )
 
 
 def test_a_solar_gp_saved_before_version_9_keeps_every_optimum_of_its_base_model(tmp_path):
@@ -528,7 +578,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 9",
+        "format version 99; this package .* reads versions 1 to 10",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

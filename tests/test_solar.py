@@ -444,6 +444,56 @@ def test_scaled_outputs_give_the_same_fit_at_any_output_scale(factor):
     assert scaled.output_scale == factor * unit.output_scale
 
 
+def dyadic_sine_batch(low, high, *, seed):
+    """``sine_batch`` of 16 pairs with outputs rounded to multiples of 2**-20, so that adding a power of
+    two to them, and taking their mean, is exact in floating point."""
+    X, Y = sine_batch(low, high, n=16, seed=seed)
+    return X, np.round(Y * 2.0**20) / 2.0**20
+
+
+@pytest.mark.parametrize("offset", [[16.0, -64.0], [0.0, 2.0**10]])
+def test_centered_outputs_give_the_same_fit_whatever_constant_is_added_to_them(offset):
+    """With ``center_outputs``, adding a constant c to Y (exactly, in floating point) leaves every model
+    the same and shifts every mean by c; the variances are bit for bit the same."""
+    options = {"num_inducing": 6, "w_gen": 0.6, "center_outputs": True, "max_iters": MAX_ITERS, "seed": 0}
+    c = np.array(offset)
+    plain, shifted = SolarGP(**options), SolarGP(**options)
+    X0, Y0 = dyadic_sine_batch(0.0, 1.0, seed=0)
+    plain.initialize(X0, Y0)
+    shifted.initialize(X0, Y0 + c)
+    for i in range(1, 4):
+        X, Y = dyadic_sine_batch(i * 1.0, (i + 1) * 1.0, seed=i)
+        plain.update(X, Y)
+        shifted.update(X, Y + c)
+    assert plain.num_models == shifted.num_models >= 2
+    np.testing.assert_array_equal(shifted.output_offset, plain.output_offset + c)
+    assert shifted.output_scale == plain.output_scale == np.sqrt(np.mean((Y0 - Y0.mean(axis=0)) ** 2))
+    for ours, theirs in zip(
+        shifted.local_models + (shifted.base_model,), plain.local_models + (plain.base_model,)
+    ):
+        np.testing.assert_array_equal(ours.param_array, theirs.param_array)
+    Xs = np.linspace(-0.5, 4.5, 30)[:, None]
+    for predict in ("predict", "predict_base"):
+        (mean, var), (shifted_mean, shifted_var) = getattr(plain, predict)(Xs), getattr(shifted, predict)(Xs)
+        np.testing.assert_allclose(shifted_mean, mean + c, rtol=0, atol=1e-12 * np.abs(c).max())
+        np.testing.assert_array_equal(shifted_var, var)
+    for ours, theirs in zip(shifted.snapshot().predict(Xs), shifted.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        shifted.snapshot().predict(Xs[:1])[0], shifted.predict(Xs[:1])[0], rtol=1e-9, atol=1e-9
+    )
+
+
+def test_outputs_are_not_centered_by_default():
+    """The default learns Y / s: the offset is zero and s the root mean square of the initial outputs."""
+    X0, Y0 = sine_batch(0.0, 1.0, seed=0)
+    solar = SolarGP(num_inducing=6, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(X0 + 0.0, Y0 + 3.0)
+    np.testing.assert_array_equal(solar.output_offset, np.zeros(2))
+    assert solar.output_scale == pytest.approx(np.sqrt(np.mean((Y0 + 3.0) ** 2)), rel=1e-12)
+    np.testing.assert_array_equal(solar.snapshot().output_offset, np.zeros(2))
+
+
 def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():
     solar = grown(
         SolarGP(
@@ -738,6 +788,7 @@ def test_predict_shapes_and_positive_variance():
         ({"inducing_refresh": None}, "inducing_refresh must be a number"),
         ({"inducing_region": "yes"}, "inducing_region"),
         ({"scale_outputs": 1}, "scale_outputs"),
+        ({"center_outputs": "yes"}, "center_outputs"),
         ({"base_fallback": None}, "base_fallback"),
         ({"base_collapse_guard": "yes"}, "base_collapse_guard must be True or False"),
         ({"new_model_hyperparameters": "fixed"}, "new_model_hyperparameters must be one of"),

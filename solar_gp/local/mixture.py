@@ -121,6 +121,7 @@ def mixture_predict(
     top_k=None,
     weighting_variance="predictive",
     output_scale=1.0,
+    output_offset=None,
     fallback=None,
     fallback_log_proximity=None,
 ):
@@ -140,6 +141,8 @@ def mixture_predict(
     :param weighting_variance: one of ``WEIGHTING_VARIANCES``: what the rule weighs each model by
     :param output_scale: ``s``: the models predict ``y / s``; means are multiplied by ``s`` and
         variances by ``s**2`` before they are weighted
+    :param output_offset: ``c`` ``[R]``: the models predict ``(y - c) / s``; ``c`` is added to the
+        mixture's mean, as to every model's (None: zeros)
     :param fallback: one more model, an expert with no center whose log proximity is
         ``fallback_log_proximity`` at every query
     :param fallback_log_proximity: a finite number, required with ``fallback``
@@ -160,7 +163,8 @@ def mixture_predict(
     variances = latent + noise[:, None, None]
     weighed = latent if weighting_variance == "latent" else variances
     p = mixture_weights(log_w, weighed.mean(axis=2).T, weighting, top_k=top_k)
-    return combine(p, means, variances)
+    mean, var = combine(p, means, variances)
+    return (mean if output_offset is None else mean + np.asarray(output_offset, dtype=float)), var
 
 
 def _noise_variance(model):

@@ -13,7 +13,8 @@ For each local model k with inducing inputs ``Z_k`` the predictive moments at ``
     v_k(x)  = f_k(x) + noise_k
 
 which are then weighted by a rule of :mod:`solar_gp.local.mixture` (by ``v_k`` or by the latent
-``f_k``, the snapshot's ``weighting_variance``) and combined.
+``f_k``, the snapshot's ``weighting_variance``) and combined; the mixture's mean is shifted by the
+snapshot's ``output_offset`` (zeros unless its model centered its outputs).
 """
 
 import threading
@@ -53,6 +54,7 @@ _STATE = (
     "_top_k",
     "_weighting_variance",
     "_fallback_log_proximity",
+    "_output_offset",
 )
 """The pickled attributes."""
 
@@ -135,6 +137,7 @@ class PredictorSnapshot:
         top_k=None,
         weighting_variance="predictive",
         fallback_log_proximity=None,
+        output_offset=None,
     ):
         top_k = check_rule(weighting, top_k)
         check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
@@ -150,6 +153,12 @@ class PredictorSnapshot:
         noise_variance = np.array(noise_variance, dtype=float).reshape(-1)
         if noise_variance.shape != (num_models,) or np.any(~(noise_variance > 0)):
             raise ValueError(f"noise_variance must be {num_models} positive numbers")
+        num_outputs = woodbury_vector[0].shape[1]
+        if output_offset is None:
+            output_offset = np.zeros(num_outputs)
+        output_offset = np.array(output_offset, dtype=float)
+        if output_offset.shape != (num_outputs,) or not np.all(np.isfinite(output_offset)):
+            raise ValueError(f"output_offset must be {num_outputs} finite numbers, got {output_offset!r}")
         state = {
             "_centers": centers.copy(),
             "_W": W.copy(),
@@ -165,6 +174,7 @@ class PredictorSnapshot:
             "_top_k": top_k,
             "_weighting_variance": weighting_variance,
             "_fallback_log_proximity": fallback_log_proximity,
+            "_output_offset": output_offset,
         }
         if not isinstance(kernels, RBFKernels):
             kernels = list(kernels)
@@ -194,6 +204,7 @@ class PredictorSnapshot:
         top_k=None,
         weighting_variance="predictive",
         output_scale=1.0,
+        output_offset=None,
         fallback=None,
         fallback_log_proximity=None,
     ):
@@ -212,6 +223,7 @@ class PredictorSnapshot:
             kernels and noise variances are multiplied by ``s**2``, so ``K(x, Z)`` is too, and its
             Woodbury vectors divided by ``s`` and Woodbury matrices by ``s**2``: the mean is then
             ``s K(x, Z) a`` and the variance ``s**2`` times the model's
+        :param output_offset: ``c`` ``[R]``: the models predict ``(y - c) / s``; None for zeros
         :param fallback: one more model, a fallback expert (see ``fallback_log_proximity``)
         :param fallback_log_proximity: the fallback expert's log proximity at every query
         """
@@ -231,6 +243,7 @@ class PredictorSnapshot:
             top_k=top_k,
             weighting_variance=weighting_variance,
             fallback_log_proximity=None if fallback is None else fallback_log_proximity,
+            output_offset=output_offset,
         )
 
     def predict(self, X):
@@ -258,7 +271,9 @@ class PredictorSnapshot:
         var = latent + self._noise_variance  # [N, K]
         weighed = latent if self._weighting_variance == "latent" else var
         p = _weights(log_w, weighed, self._weighting, self._top_k)  # [N, K]
-        return _moments(p, means, var[:, :, None])
+        mean, var = _moments(p, means, var[:, :, None])
+        mean += self._output_offset
+        return mean, var
 
     def _local_predictions(self, X):
         """``log w`` ``[N, K]``, local means ``[N, K, R]`` and latent variances ``[N, K]`` at X ``[N, d]``."""
@@ -346,6 +361,11 @@ class PredictorSnapshot:
     def weighting_variance(self):
         """What the rule weighs each model by: ``"predictive"`` or ``"latent"`` variance."""
         return self._weighting_variance
+
+    @property
+    def output_offset(self):
+        """``c``, ``[R]``, added to every model's mean."""
+        return self._output_offset
 
     @property
     def numpy_only(self):

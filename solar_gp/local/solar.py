@@ -64,7 +64,8 @@ class _State:
     local: tuple[LazyOSGPR, ...]
     partition: Partition
     extents: np.ndarray  # [K, 2, d] the smallest and largest input of each local model's pairs
-    output_scale: float  # the models learn Y / output_scale
+    output_scale: float  # the models learn (Y - output_offset) / output_scale
+    output_offset: np.ndarray  # [R]
     num_dropped: int
     num_unassigned: int  # pairs whose new model had too few pairs to open (min_new_pairs)
     rng: np.random.Generator  # advanced by this state's choices of inducing inputs
@@ -145,6 +146,9 @@ class SolarGP:
         for any pair (the paper).
     :param scale_outputs: learn ``Y / s``, ``s`` the root mean square of the initial outputs, and
         predict in the units of ``Y``: the fit is then the same at any output scale.
+    :param center_outputs: learn ``(Y - c) / s``, ``c`` [R] the mean of the initial outputs, and ``s``
+        (under ``scale_outputs``) the root mean square of the centered initial outputs; predictions add
+        ``c`` back. For outputs with a large constant part; off by default (docs/choices.md).
     :param base_collapse_guard: when an update's optimisation leaves the base model explaining its
         outputs as noise (a signal variance below its noise variance) where before the update it did
         not, redo that update with the base's kernel and noise held (its inducing inputs still
@@ -183,6 +187,7 @@ class SolarGP:
         share_radius: float | None = None,
         min_new_pairs: int | None = None,
         scale_outputs: bool = True,
+        center_outputs: bool = False,
         base_collapse_guard: bool = True,
         base_fallback: bool = True,
         fallback_distance: float = 1.0,
@@ -233,6 +238,7 @@ class SolarGP:
         for name, flag in (
             ("inducing_region", inducing_region),
             ("scale_outputs", scale_outputs),
+            ("center_outputs", center_outputs),
             ("base_collapse_guard", base_collapse_guard),
             ("base_fallback", base_fallback),
         ):
@@ -262,6 +268,7 @@ class SolarGP:
         self.share_radius = None if share_radius is None else float(share_radius)
         self.min_new_pairs = None if min_new_pairs is None else int(min_new_pairs)
         self.scale_outputs = bool(scale_outputs)
+        self.center_outputs = bool(center_outputs)
         self.base_collapse_guard = bool(base_collapse_guard)
         self.base_fallback = bool(base_fallback)
         self.fallback_distance = float(fallback_distance)
@@ -289,6 +296,8 @@ class SolarGP:
         kernel = self.kernel.copy() if self.kernel is not None else GPy.kern.RBF(X.shape[1], ARD=True)
         if kernel.input_dim != X.shape[1]:
             raise ValueError(f"kernel has input_dim {kernel.input_dim} but X has {X.shape[1]} columns")
+        output_offset = Y.mean(axis=0) if self.center_outputs else np.zeros(Y.shape[1])
+        Y = Y - output_offset
         output_scale = _root_mean_square(Y) if self.scale_outputs else 1.0
         Y = Y / output_scale
         likelihood = GPy.likelihoods.Gaussian(variance=self.noise_variance)
@@ -319,6 +328,7 @@ class SolarGP:
             partition=Partition(centers=X.mean(axis=0, keepdims=True), counts=[X.shape[0]]),
             extents=np.stack([X.min(axis=0), X.max(axis=0)])[None],
             output_scale=output_scale,
+            output_offset=output_offset,
             num_dropped=0,
             num_unassigned=0,
             rng=rng,
@@ -346,7 +356,7 @@ class SolarGP:
         X = as_matrix(X, "X", columns=self.input_dim)
         Y = as_matrix(Y, "Y", columns=self.output_dim)
         matching_rows(X, Y)
-        Y = Y / state.output_scale
+        Y = (Y - state.output_offset) / state.output_scale
         rng = copy.deepcopy(state.rng)
         base = self._updated_base(state.base, X, Y, rng)
         W = _model_metric(base)
@@ -401,6 +411,7 @@ class SolarGP:
             partition=partition,
             extents=extents,
             output_scale=state.output_scale,
+            output_offset=state.output_offset,
             num_dropped=state.num_dropped + int(np.sum(labels == DROPPED)),
             num_unassigned=state.num_unassigned + int(np.sum(labels == UNOPENED)),
             rng=rng,
@@ -564,7 +575,7 @@ class SolarGP:
         return mixture_predict(models, centers, metric, X, **self._mixture_options(state))
 
     def predict_base(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """The base model's prediction alone, in the units of Y (its own ``predict`` gives ``Y / s``).
+        """The base model's prediction alone, in the units of Y (its own ``predict`` gives ``(Y - c) / s``).
 
         :param X: [N, d] queries.
         :returns: ``(mean, var)``, each [N, R]; ``var`` includes the noise variance.
@@ -572,7 +583,10 @@ class SolarGP:
         state = self._require_state()
         X = as_matrix(X, "X", columns=self.input_dim)
         mean, var = state.base.predict(X)
-        return state.output_scale * mean, state.output_scale**2 * np.broadcast_to(var, mean.shape)
+        return (
+            state.output_scale * mean + state.output_offset,
+            state.output_scale**2 * np.broadcast_to(var, mean.shape),
+        )
 
     def snapshot(self) -> PredictorSnapshot:
         """A frozen, picklable numpy predictor equal to :meth:`predict` (see :class:`PredictorSnapshot`)."""
@@ -597,6 +611,7 @@ class SolarGP:
             "top_k": self.top_k,
             "weighting_variance": self.weighting_variance,
             "output_scale": state.output_scale,
+            "output_offset": state.output_offset,
         }
         if self.base_fallback and self.w_gen > 0.0:
             options.update(
@@ -644,12 +659,12 @@ class SolarGP:
 
     @property
     def base_model(self) -> OSGPR:
-        """The base model: one streaming sparse GP over all pairs (of ``Y / s``), the source of W."""
+        """The base model: one streaming sparse GP over all pairs (of ``(Y - c) / s``), the source of W."""
         return self._require_state().base.model
 
     @property
     def local_models(self) -> tuple[OSGPR, ...]:
-        """The K local models (of ``Y / s``, see ``scale_outputs``)."""
+        """The K local models (of ``(Y - c) / s``, see ``scale_outputs`` and ``center_outputs``)."""
         return tuple(model.model for model in self._require_state().local)
 
     @property
@@ -669,8 +684,13 @@ class SolarGP:
 
     @property
     def output_scale(self) -> float:
-        """``s``: the models learn ``Y / s`` (1 unless ``scale_outputs``)."""
+        """``s``: the models learn ``(Y - c) / s`` (1 unless ``scale_outputs``)."""
         return self._require_state().output_scale
+
+    @property
+    def output_offset(self) -> np.ndarray:
+        """``c`` [R]: the models learn ``(Y - c) / s`` (zeros unless ``center_outputs``)."""
+        return self._require_state().output_offset.copy()
 
     @property
     def num_dropped(self) -> int:
