@@ -531,6 +531,7 @@ def _bench_scenarios(args: argparse.Namespace) -> int:
         force=args.force,
         progress=True,
         directory=args.dir,
+        total=not args.no_total,
     )
     print(f"SOLAR-GP as {label!r}; results in {out}")
     for scenario in results.scenarios:
@@ -610,7 +611,7 @@ def _print_targets(results: ScenarioResults, label: str) -> None:
         print(
             f"{target.scenario:20s} "
             + " ".join(f"{cell:>14s}" for cell in cells)
-            + f" {target.accuracy_vs_total:10.3g} {target.speed_vs_total:8.2f} {aim:>4s}"
+            + f" {_figure(target.accuracy_vs_total):>10s} {_figure(target.speed_vs_total):>8s} {aim:>4s}"
         )
     print(f"floors met: {met} of {met + missed}")
 
@@ -642,6 +643,11 @@ def _add_scenarios_parser(benches) -> None:
     scenarios.add_argument("--quick", action="store_true", help="small forms of the scenarios (smoke runs)")
     scenarios.add_argument("--force", action="store_true", help="rerun runs already stored")
     scenarios.add_argument("--dir", type=Path, default=SCENARIO_DIR, help="where the scenario files are")
+    scenarios.add_argument(
+        "--no-total",
+        action="store_true",
+        help="leave out the streaming SGP of SOLAR-GP's total inducing count (the costliest run)",
+    )
 
 
 # ------------------------------------------------------------------------------ bench lag

@@ -62,12 +62,33 @@ def test_every_shipped_scenario_loads_with_three_seeds_and_the_regimes_are_cover
     )
 
 
+HELD_OUT = sc.SCENARIO_DIR.parent / "heldout"
+
+
+def test_the_held_out_scenarios_load_apart_from_the_suite(shipped):
+    """configs/heldout: variants of the suite's scenarios, checked after the defaults were chosen."""
+    held_out = load_scenarios(None, HELD_OUT)
+    assert len(held_out) >= 10
+    assert not {s.name for s in held_out} & {s.name for s in shipped}
+    assert {s.kind for s in held_out} == {"stream", "teleop"}
+    for path in sorted(HELD_OUT.glob("*.yaml")):
+        assert path.read_text().startswith("# Held out"), path.name
+
+
+def test_held_out_scenarios_run_end_to_end_in_their_quick_form(tmp_path):
+    names = ["sine_w_gen_half", "tour_small_loops"]
+    results = run_scenarios(names, quick=True, out=tmp_path, directory=HELD_OUT)
+    for name in names:
+        table = results.of(name, "solar")
+        assert all(np.isfinite(rows[0].rmse) for rows in table.values()), name
+
+
 def test_teleop_waypoints_stay_within_the_arms_reach(shipped):
     from scipy.spatial import cKDTree
 
     from solar_gp.experiment.runner import build_robot, build_waypoints
 
-    for scenario in (s for s in shipped if s.kind == "teleop"):
+    for scenario in (s for s in shipped + load_scenarios(None, HELD_OUT) if s.kind == "teleop"):
         task = scenario.teleop
         robot = build_robot(task.robot)
         start = robot.fk(np.asarray(task.q0)[np.newaxis, :])[0]
@@ -292,6 +313,29 @@ def test_targets_on_hand_made_teleop_and_output_scale_results():
 
 
 # ------------------------------------------------------------------------------------------- the CLI
+
+
+def test_bench_scenarios_without_the_total_leaves_that_run_out(tmp_path, capsys):
+    (tmp_path / "tiny.yaml").write_text(TINY_STREAM)
+    store = tmp_path / "store"
+    argv = [
+        "bench",
+        "scenarios",
+        "tiny",
+        "--dir",
+        str(tmp_path),
+        "--out",
+        str(store),
+        "--quick",
+        "--no-total",
+    ]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    methods = [line.split("  ")[0] for line in out.splitlines()]
+    assert SSGP in methods and SSGP_TOTAL not in methods and "floors met:" in out
+    (line,) = [line for line in out.splitlines() if line.startswith("tiny ") and "ok" in line]
+    assert line.split()[-3:] == ["-", "-", "-"]  # no ratio or speed-up against the total, no aim
+    assert not any(path.name.startswith("ssgp_total") for path in (store / "tiny").iterdir())
 
 
 def test_bench_scenarios_prints_the_tables_and_the_targets(tmp_path, capsys):

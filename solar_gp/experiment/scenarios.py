@@ -799,6 +799,7 @@ def run_scenarios(
     force: bool = False,
     progress: bool = False,
     directory: str | Path = SCENARIO_DIR,
+    total: bool = True,
 ) -> ScenarioResults:
     """Run the scenarios ``names`` (default: all of ``directory``) with SOLAR-GP at ``settings``.
 
@@ -811,6 +812,8 @@ def run_scenarios(
     :param seeds: seeds for every scenario (default: each scenario's).
     :param quick: run each scenario's :func:`quick_form`.
     :param n_jobs: local processes (joblib); ignored with ``scheduler``, a Dask scheduler's address.
+    :param total: also run, after SOLAR-GP, one streaming SGP of its total inducing count per run (by far
+        the costliest run where SOLAR-GP holds hundreds of inducing inputs); False leaves it out.
     """
     scenarios = load_scenarios(names, directory)
     if quick:
@@ -818,7 +821,8 @@ def run_scenarios(
     options = {"n_jobs": n_jobs, "force": force, "scheduler": scheduler, "progress": progress}
     runs = scenario_runs(scenarios, settings=settings, label=label, seeds=seeds)
     records = execute_all(runs, Path(out), **options)
-    records += execute_all(total_chain_runs(runs, records), Path(out), **options)
+    if total:
+        records += execute_all(total_chain_runs(runs, records), Path(out), **options)
     return ScenarioResults.from_records(records)
 
 
