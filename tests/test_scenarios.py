@@ -37,6 +37,9 @@ seeds: [0, 1, 2]
 stream: {function: sine, start_extent: 1.0, end_extent: 4.0, num_batches: 3, batch_size: 10, num_test: 50}
 """
 
+HELD_OUT = sc.SCENARIO_DIR.parent / "heldout"
+"""Variants of the suite's scenarios, checked after the defaults were chosen (docs/scenarios.md)."""
+
 
 @pytest.fixture(scope="module")
 def shipped():
@@ -60,9 +63,6 @@ def test_every_shipped_scenario_loads_with_three_seeds_and_the_regimes_are_cover
     assert noisy and all(
         s.teleop.loop.position_noise == 0.001 and s.teleop.loop.joint_noise_degrees == 0.5 for s in noisy
     )
-
-
-HELD_OUT = sc.SCENARIO_DIR.parent / "heldout"
 
 
 def test_the_held_out_scenarios_load_apart_from_the_suite(shipped):
