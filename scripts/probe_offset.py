@@ -13,10 +13,10 @@ import argparse
 import warnings
 
 import numpy as np
-import yaml
 
 from solar_gp import SolarGP, set_jitter
 from solar_gp.baselines import StreamingSparseGP
+from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.scenarios import load_scenarios, stream_batches, stream_test_set
 from solar_gp.metrics import rmse
 
@@ -39,7 +39,7 @@ def main():
     args = parser.parse_args()
     if args.jitter is not None:
         set_jitter(args.jitter)
-    settings = {k: yaml.safe_load(v) for k, v in (pair.split("=", 1) for pair in args.set)}
+    settings = parse_assignments(args.set)
     scenario = load_scenarios([args.scenario])[0]
     rows = []
     for seed in args.seeds:

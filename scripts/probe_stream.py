@@ -13,15 +13,15 @@ import sys
 import warnings
 
 import numpy as np
-import yaml
 
 from solar_gp import SolarGP
+from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.scenarios import load_scenarios, stream_batches, stream_test_set
 
 
 def main():
     name, seed = sys.argv[1], int(sys.argv[2])
-    settings = {k: yaml.safe_load(v) for k, v in (pair.split("=", 1) for pair in sys.argv[3:])}
+    settings = parse_assignments(sys.argv[3:])
     scenario = load_scenarios([name])[0]
     batches = stream_batches(scenario.stream, seed)
     X_test, F_test = stream_test_set(scenario.stream, seed)

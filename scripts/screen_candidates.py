@@ -24,8 +24,8 @@ import collections
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.scenarios import (
     BASE,
     COLLAPSE_RATIO,
@@ -135,7 +135,7 @@ def main():
         against(args.labels, args.out)
         return
     if not args.table:
-        settings = {k: yaml.safe_load(v) for k, v in (pair.split("=", 1) for pair in args.set)}
+        settings = parse_assignments(args.set)
         run(args.labels[0], settings, args.base_factor, args.names, args.seeds, args.jobs, args.out)
     table(args.labels, args.out)
 

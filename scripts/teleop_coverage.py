@@ -16,10 +16,10 @@ import argparse
 import warnings
 
 import numpy as np
-import yaml
 from joblib import Parallel, delayed
 from scipy.spatial.distance import cdist
 
+from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.runner import ModelConfig, build_model, run_case
 from solar_gp.experiment.scenarios import load_scenarios
 from solar_gp.metrics import rmse
@@ -67,7 +67,7 @@ def main():
     args = parser.parse_args()
     if load_scenarios([args.scenario])[0].kind != "teleop":
         parser.error(f"{args.scenario} is not a teleoperated scenario")
-    settings = {key: yaml.safe_load(value) for key, value in (pair.split("=", 1) for pair in args.set)}
+    settings = parse_assignments(args.set)
     rows = Parallel(n_jobs=args.jobs)(
         delayed(coverage)(args.scenario, seed, settings, args.radius) for seed in args.seeds
     )
