@@ -528,12 +528,10 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     if state is None:
         return model
     names = [field.name for field in dataclasses.fields(_State)]
-    missing = (
-        []
-        if version >= 10 or not isinstance(state, dict)
-        else sorted(set(BEFORE_VERSION_10["state"]) - set(state))
-    )
-    if not isinstance(state, dict) or set(state) | set(missing) != set(names):
+    if not isinstance(state, dict):
+        raise ValueError(f"the state must hold exactly the fields {names}")
+    missing = [] if version >= 10 else [name for name in BEFORE_VERSION_10["state"] if name not in state]
+    if set(state) | set(missing) != set(names):
         raise ValueError(f"the state must hold exactly the fields {names}")
     fields = {name: _decode_value(state[name], reader) for name in names if name not in missing}
     if missing:
