@@ -17,16 +17,8 @@ import numpy as np
 from solar_gp import SolarGP, set_jitter
 from solar_gp.baselines import StreamingSparseGP
 from solar_gp.experiment.config import parse_assignments
-from solar_gp.experiment.scenarios import load_scenarios, stream_batches, stream_test_set
+from solar_gp.experiment.scenarios import learn_stream, load_scenarios, stream_batches, stream_test_set
 from solar_gp.metrics import rmse
-
-
-def streamed(model, batches):
-    """``model`` initialised on the first batch and updated with the others."""
-    model.initialize(*batches[0])
-    for X, Y in batches[1:]:
-        model.update(X, Y)
-    return model
 
 
 def main():
@@ -46,8 +38,10 @@ def main():
         batches = [(X, Y + args.offset) for X, Y in stream_batches(scenario.stream, seed)]
         X_test, F_test = stream_test_set(scenario.stream, seed)
         F_test = F_test + args.offset
-        solar = streamed(SolarGP(num_inducing=scenario.num_inducing, seed=seed, **settings), batches)
-        ssgp = streamed(StreamingSparseGP(num_inducing=scenario.num_inducing, seed=seed), batches)
+        solar = SolarGP(num_inducing=scenario.num_inducing, seed=seed, **settings)
+        ssgp = StreamingSparseGP(num_inducing=scenario.num_inducing, seed=seed)
+        for model in (solar, ssgp):
+            learn_stream(model, batches)
         rows.append(
             [
                 rmse(solar.predict(X_test)[0] - F_test),

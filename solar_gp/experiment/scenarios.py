@@ -347,8 +347,12 @@ def _update_figures(seconds: Sequence[float]) -> dict:
     }
 
 
-def _streamed(model, batches) -> list[float]:
-    """Initialise ``model`` on the first batch and update it with the others; each update's duration."""
+def learn_stream(model, batches) -> list[float]:
+    """Initialise ``model`` on the first batch and update it with the others; each update's duration [s].
+
+    :param model: a SolarGP or a baseline of :mod:`solar_gp.baselines` (``initialize`` and ``update``)
+    :param batches: ``[(X, Y), ...]``, as :func:`stream_batches` gives them
+    """
     model.initialize(*batches[0])
     seconds = []
     for X, Y in batches[1:]:
@@ -367,7 +371,7 @@ def _run_stream_solar(scenario: ScenarioConfig, seed: int, settings: Mapping[str
     batches = stream_batches(scenario.stream, seed)
     X_test, F_test = stream_test_set(scenario.stream, seed)
     solar = build_model(_solar_config(scenario, settings), seed)
-    seconds = _streamed(solar, batches)
+    seconds = learn_stream(solar, batches)
     return {
         SOLAR: {
             **_stream_figures(solar, solar.predict, X_test, F_test, seconds),
@@ -384,7 +388,7 @@ def _run_stream_single(scenario: ScenarioConfig, seed: int, config: ModelConfig)
     batches = stream_batches(scenario.stream, seed)
     X_test, F_test = stream_test_set(scenario.stream, seed)
     model = build_model(config, seed)
-    seconds = _streamed(model, batches)
+    seconds = learn_stream(model, batches)
     figures = _stream_figures(model, model.predict, X_test, F_test, seconds)
     return {**figures, "num_inducing": config.params["num_inducing"]}
 
