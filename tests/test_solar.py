@@ -479,7 +479,7 @@ def test_centered_outputs_give_the_same_fit_whatever_constant_is_added_to_them(o
         np.testing.assert_array_equal(shifted_var, var)
     for ours, theirs in zip(shifted.snapshot().predict(Xs), shifted.predict(Xs)):
         np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(
+    np.testing.assert_allclose(  # one query takes the snapshot's single-query path
         shifted.snapshot().predict(Xs[:1])[0], shifted.predict(Xs[:1])[0], rtol=1e-9, atol=1e-9
     )
 
