@@ -4,6 +4,7 @@
         [--seeds 0 1 2] [--jobs 2] [--out results/scenarios]
     python scripts/screen_candidates.py --table LABEL [LABEL ...] [--out results/scenarios]
     python scripts/screen_candidates.py --against LABEL [LABEL ...] [--out results/scenarios]
+    python scripts/screen_candidates.py --gap LABEL [LABEL ...] [--out results/scenarios]
 
 The runs are the suite's own SOLAR-GP runs (``solar-gp bench scenarios --set ... --label LABEL``
 stores the same records), without the second round that trains one streaming SGP of SOLAR-GP's total
@@ -14,7 +15,9 @@ scenarios in mm (frozen pass), streams in the units of the outputs (test RMSE). 
 per scenario and label, the mean (worst seed) and the seeds more than 5 % worse than the run's own base
 model alone / more than 3 times the label's median over seeds, then per label the geometric mean over
 scenarios of its mean error against the first label's, of the per-seed ratios, and the scenarios more
-than 5 % better / worse. See docs/choices.md.
+than 5 % better / worse. ``--gap`` prints, per scenario and label, the label's error against the better,
+seed by seed, of its base model alone and SSGP (M): the worst seed's ratio, the seeds within 5 %
+of both (the floors' test) and the geometric mean over seeds. See docs/choices.md.
 """
 
 from __future__ import annotations
@@ -115,6 +118,31 @@ def against(labels, out):
         )
 
 
+def gap(labels, out):
+    """Per scenario and label: how SOLAR-GP does against the better, seed by seed, of its own base model
+    alone and one streaming SGP of the same M (the two single models the floors compare it with)."""
+    errors = stored_errors(out)
+    print(
+        "| scenario | label | seeds where the base model beats SSGP (M) | worst seed's ratio to the better "
+        "| seeds within 5 % of both | geometric mean of the ratio |"
+    )
+    print("|---|---|---|---|---|---|")
+    for case in sorted(errors):
+        for label in labels:
+            by_seed = errors[case].get(label, {})
+            seeds = [s for s in sorted(by_seed) if s in errors[case].get(SSGP, {})]
+            if not seeds:
+                continue
+            x = np.array([by_seed[s] for s in seeds])
+            b = np.array([errors[case][(label, BASE)][s] for s in seeds])
+            m = np.array([errors[case][SSGP][s] for s in seeds])
+            ratio = x / np.minimum(b, m)
+            print(
+                f"| {case} | {label} | {int(np.sum(b < m))}/{len(seeds)} | {ratio.max():.3f} "
+                f"| {int(np.sum(ratio <= 1 + WITHIN))}/{len(seeds)} | {np.exp(np.mean(np.log(ratio))):.3f} |"
+            )
+
+
 def main():
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -130,9 +158,17 @@ def main():
     parser.add_argument(
         "--against", action="store_true", help="print the LABELs against the first one and their base models"
     )
+    parser.add_argument(
+        "--gap",
+        action="store_true",
+        help="print each LABEL against the better, per seed, of its base model alone and SSGP (M)",
+    )
     args = parser.parse_args()
     if args.against:
         against(args.labels, args.out)
+        return
+    if args.gap:
+        gap(args.labels, args.out)
         return
     if not args.table:
         settings = parse_assignments(args.set)
