@@ -6,7 +6,8 @@ Prints every fourth update (and the last): the update's index, the number of loc
 model's lengthscales, kernel and noise variances (of Y / s), and the test RMSE of the base model alone
 and of the mixture, in the units of the outputs; then how many of the stream's pairs the local models
 hold, and how many only the base model learned (``SolarGP.num_unassigned``: too few of an update's pairs
-to open a model). A development aid behind docs/choices.md.
+to open a model); last, the noise variance the stream was made with beside the base model's and those of
+the local models given M pairs or more, all of ``Y / s``. A development aid behind docs/choices.md.
 """
 
 import sys
@@ -43,6 +44,17 @@ def main():
     print(
         f"local models hold {int(model.pair_counts.sum())} of {total} pairs; "
         f"{model.num_unassigned} only in the base model (too few to open a model)"
+    )
+    made_with = (scenario.stream.noise * scenario.stream.output_scale / model.output_scale) ** 2
+    informed = sorted(
+        local.likelihood.variance.item()
+        for local, count in zip(model.local_models, model.pair_counts)
+        if count >= scenario.num_inducing
+    )
+    print(
+        f"noise variances (of Y / s): the stream's {made_with:.2e}, the base model's "
+        f"{model.base_model.likelihood.variance.item():.2e}, the local models of M pairs or more "
+        + " ".join(f"{v:.2e}" for v in informed)
     )
 
 
