@@ -40,7 +40,7 @@ from .local.solar import SolarGP, _State
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 10
+FORMAT_VERSION = 11
 READABLE_VERSIONS = {
     "OSGPR": tuple(range(1, FORMAT_VERSION + 1)),
     "SolarGP": tuple(range(1, FORMAT_VERSION + 1)),
@@ -53,7 +53,8 @@ SolarGP setting (:data:`SOLAR_BEFORE_VERSION_4`), version 5 another (:data:`SOLA
 version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 another SolarGP setting
 (:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already), version 8
 another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`), version 10
-another and a state field, also a snapshot's (:data:`BEFORE_VERSION_10`)."""
+another and a state field, also a snapshot's (:data:`BEFORE_VERSION_10`), version 11 two more SolarGP
+settings (:data:`SOLAR_BEFORE_VERSION_11`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -91,6 +92,10 @@ BEFORE_VERSION_10 = {"settings": {"center_outputs": False}, "state": ("output_of
 """What a SolarGP or a snapshot saved before format version 10 did without the setting and the state
 field (an array) that version added: outputs were not centered, their offset zero."""
 
+SOLAR_BEFORE_VERSION_11 = {"settings": {"base_growth": None, "max_base_inducing": None}}
+"""What a SolarGP saved before format version 11 did without the settings that version added: the base
+model kept ``base_inducing`` inducing inputs."""
+
 SOLAR_SETTINGS_ADDED = (
     (3, SOLAR_BEFORE_VERSION_3["settings"]),
     (4, SOLAR_BEFORE_VERSION_4["settings"]),
@@ -100,6 +105,7 @@ SOLAR_SETTINGS_ADDED = (
     (8, SOLAR_BEFORE_VERSION_8["settings"]),
     (9, SOLAR_BEFORE_VERSION_9["settings"]),
     (10, BEFORE_VERSION_10["settings"]),
+    (11, SOLAR_BEFORE_VERSION_11["settings"]),
 )
 """The format version that added each group of SolarGP settings, and the values a file saved before it
 loads with (what the model did then)."""

@@ -277,6 +277,16 @@ def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
     assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
 
 
+def test_a_solar_gp_saved_before_version_11_keeps_its_base_model_of_fixed_size(tmp_path):
+    rewrite, path = as_saved_before(11), tmp_path / "solar_v10.npz"
+    before, loaded, rng = saved_before(rewrite, path, base_growth=None)
+    assert loaded.base_growth is None and loaded.max_base_inducing is None
+    assert SolarGP(8).base_growth == 20.0
+    assert_update_alike(before, loaded, rng)
+    grows = round_tripped(SolarGP(8, 0.9, base_growth=5, max_base_inducing=12))
+    assert (grows.base_growth, grows.max_base_inducing) == (5.0, 12)
+
+
 def test_a_solar_gp_saved_before_version_10_does_not_center_its_outputs(tmp_path):
     before, loaded, rng = saved_before(as_saved_before(10), tmp_path / "solar_v9.npz")
     assert loaded.center_outputs is False
@@ -578,7 +588,7 @@ DAMAGES = {
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 10",
+        "format version 99; this package .* reads versions 1 to 11",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (

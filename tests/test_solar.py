@@ -660,6 +660,36 @@ def test_a_new_model_opens_only_with_more_pairs_than_hyperparameters_by_default(
     assert paper.num_models == 2
 
 
+def test_the_base_model_grows_with_the_pairs_no_local_model_holds():
+    def run(**settings):
+        solar = SolarGP(num_inducing=6, w_gen=0.5, min_new_pairs=50, max_iters=5, seed=0, **settings)
+        solar.initialize(*sine_batch(0.0, 1.0, n=25))
+        sizes, alone = [], []
+        for i in range(1, 7):
+            alone.append(solar.num_unassigned)
+            solar.update(*sine_batch(i, i + 1, n=10, seed=i))
+            sizes.append(solar.base_model.Z.shape[0])
+        return solar, sizes, alone
+
+    solar, sizes, alone = run(base_growth=4, max_base_inducing=9)
+    expected, size = [], 6
+    for count in alone:  # the target of each update, from the pairs held alone before it
+        size = max(size, min(min(9, 6 + count // 4), size + 10))
+        expected.append(size)
+    assert sizes == expected and sizes[-1] == 9 and solar.num_unassigned > 12
+    assert solar.num_models == 1
+    assert run(base_growth=None)[1] == [6] * 6
+    assert run(base_growth=4)[1][-1] == 12  # twice base_inducing when max_base_inducing is None
+
+
+def test_base_growth_changes_nothing_while_every_pair_is_in_a_local_model():
+    settings = {"num_inducing": 6, "w_gen": 0.9, "min_new_pairs": 1, "max_iters": 5, "seed": 0}
+    grows = grown(SolarGP(base_growth=1, **settings), 4)
+    fixed = grown(SolarGP(base_growth=None, **settings), 4)
+    assert grows.num_unassigned == 0 and grows.base_model.Z.shape[0] == 6
+    assert_same_state(state_of(grows), state_of(fixed))
+
+
 # ---------------------------------------------------------------- the cap
 
 
@@ -783,6 +813,10 @@ def test_predict_shapes_and_positive_variance():
         ({"noise_variance": 0.0}, "noise_variance"),
         ({"kernel": GPy.kern.Linear(1)}, "lengthscale"),
         ({"base_inducing": 0}, "base_inducing"),
+        ({"base_growth": 0.0}, "base_growth must be positive or None"),
+        ({"base_growth": "fast"}, "base_growth must be a number"),
+        ({"max_base_inducing": 0}, "max_base_inducing"),
+        ({"num_inducing": 8, "max_base_inducing": 5}, r"max_base_inducing must be at least base_inducing"),
         ({"max_iters": -1}, "max_iters"),
         ({"w_gen": "0.5"}, r"w_gen must be a number \(float\), got '0.5'"),
         ({"inducing_refresh": None}, "inducing_refresh must be a number"),

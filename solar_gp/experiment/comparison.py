@@ -30,6 +30,7 @@ PAPER_METHOD = {
     "min_new_pairs": 1,
     "inducing_refresh": 0.0,
     "base_collapse_guard": False,
+    "base_growth": None,
 }
 """SOLAR-GP's settings as the authors publish them: the mixture of eq. (17) (by predictive variances,
 noise included, as their code weighs), a new local model seeded
@@ -37,7 +38,8 @@ with the base model's posterior (their code), the w_gen of their launch file (th
 does not state one; its Fig. 6 found 0.8 best on Baxter, which opens no second model on our Table I
 paths), and none of the package's additions (no base model in the mixture, no output scaling, a new
 model for any pair, a new model's hyperparameters learned on its first pairs and started from the base
-model's noise, the previous inducing inputs kept at an update, every optimum of the base model kept;
+model's noise, the previous inducing inputs kept at an update, every optimum of the base model kept,
+a base model of fixed size;
 see docs/choices.md)."""
 
 PAPER_LABEL = "SOLAR-GP paper"

@@ -51,6 +51,12 @@ SOLAR_WEIGHTING_RULES = (*WEIGHTING_RULES, "local_precision")
 BASE_INDUCING_FACTOR = 1
 """The base model's inducing inputs per local model's, by default (see docs/choices.md)."""
 
+BASE_GROWTH = 20
+"""The default ``base_growth``: pairs held by the base model alone per inducing input it gains."""
+
+MAX_BASE_INDUCING_FACTOR = 2
+"""The default ``max_base_inducing`` as a multiple of ``base_inducing``."""
+
 LOCAL_PRECISION_SHARPNESS = 2.0
 """The default ``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see
 :class:`SolarGP`, ``weighting_sharpness``; docs/choices.md)."""
@@ -101,6 +107,12 @@ class SolarGP:
     :param on_cap: ``"nearest"`` or ``"drop"``, see ``max_models``.
     :param base_inducing: inducing inputs of the base model; ``BASE_INDUCING_FACTOR * num_inducing`` by
         default.
+    :param base_growth: the base model gains one inducing input for every ``base_growth`` pairs that no
+        local model holds (too few of an update's pairs to open a model, or dropped at ``max_models``),
+        up to ``max_base_inducing``: those pairs are the base model's alone to fit. A positive number,
+        or None for a base model of ``base_inducing`` always (the paper). See docs/choices.md.
+    :param max_base_inducing: the most inducing inputs the base model grows to under ``base_growth``;
+        None: ``MAX_BASE_INDUCING_FACTOR * base_inducing``.
     :param new_model_seeding: how a new local model starts (§III-3 "seed it with the current base
         model"); it always takes the base model's kernel and noise hyperparameters, and its inducing
         inputs are its first pairs, filled up to M with base inducing inputs nearest to them.
@@ -178,6 +190,8 @@ class SolarGP:
         max_models: int | None = None,
         on_cap: str = "nearest",
         base_inducing: int | None = None,
+        base_growth: float | None = BASE_GROWTH,
+        max_base_inducing: int | None = None,
         new_model_seeding: str = "validated",
         inducing_refresh: float = 0.1,
         inducing_region: bool = False,
@@ -212,6 +226,13 @@ class SolarGP:
         if base_inducing is None:
             base_inducing = BASE_INDUCING_FACTOR * as_count(num_inducing, "num_inducing")
         as_count(base_inducing, "base_inducing")
+        if base_growth is not None and not as_real(base_growth, "base_growth") > 0:
+            raise ValueError(f"base_growth must be positive or None, got {base_growth!r}")
+        if max_base_inducing is not None and as_count(max_base_inducing, "max_base_inducing") < base_inducing:
+            raise ValueError(
+                f"max_base_inducing must be at least base_inducing ({base_inducing}), "
+                f"got {max_base_inducing!r}"
+            )
         if not 0.0 <= w_gen <= 1.0:
             raise ValueError(f"w_gen must be in [0, 1], got {w_gen!r}")
         if weighting == "local_precision":
@@ -251,6 +272,8 @@ class SolarGP:
             _metric(kernel)
         self.num_inducing = int(num_inducing)
         self.base_inducing = int(base_inducing)
+        self.base_growth = None if base_growth is None else float(base_growth)
+        self.max_base_inducing = None if max_base_inducing is None else int(max_base_inducing)
         self.w_gen = float(w_gen)
         self.kernel = kernel
         self.weighting = weighting
@@ -358,7 +381,7 @@ class SolarGP:
         matching_rows(X, Y)
         Y = (Y - state.output_offset) / state.output_scale
         rng = copy.deepcopy(state.rng)
-        base = self._updated_base(state.base, X, Y, rng)
+        base = self._updated_base(state.base, X, Y, rng, self._base_inducing_target(state))
         W = _model_metric(base)
         labels, partition = state.partition.assign(
             X,
@@ -417,10 +440,24 @@ class SolarGP:
             rng=rng,
         )
 
-    def _updated_base(self, base: LazyOSGPR, X: np.ndarray, Y: np.ndarray, rng) -> LazyOSGPR:
-        """The base model updated with the batch (X, Y) and optimised, under ``base_collapse_guard``
-        again with its kernel and noise held if the optimum explains the outputs as noise."""
-        Z = next_inducing_inputs(base.Z, X, self.base_inducing, self.inducing_refresh, rng)
+    def _base_inducing_target(self, state: _State) -> int:
+        """The inducing count the base model's next update grows towards: ``base_inducing``, plus one for
+        every ``base_growth`` pairs no local model holds, at most ``max_base_inducing``."""
+        if self.base_growth is None:
+            return self.base_inducing
+        most = self.max_base_inducing
+        if most is None:
+            most = MAX_BASE_INDUCING_FACTOR * self.base_inducing
+        alone = state.num_unassigned + state.num_dropped
+        return min(most, self.base_inducing + int(alone // self.base_growth))
+
+    def _updated_base(
+        self, base: LazyOSGPR, X: np.ndarray, Y: np.ndarray, rng, num_inducing: int
+    ) -> LazyOSGPR:
+        """The base model updated with the batch (X, Y) and optimised, its inducing inputs grown towards
+        ``num_inducing``; under ``base_collapse_guard`` again with its kernel and noise held if the
+        optimum explains the outputs as noise."""
+        Z = next_inducing_inputs(base.Z, X, num_inducing, self.inducing_refresh, rng)
         updated = self._optimized(base.update(X, Y, Z=Z))
         if not (self.base_collapse_guard and collapsed_to_noise(base, updated)):
             return updated
