@@ -921,7 +921,9 @@ def test_repr_shows_the_settings_and_what_was_learned():
     )
     X, Y = sine_batch(0.0, 1.0)
     solar.initialize(X, Y)
-    assert repr(solar).endswith(f"; 1 local model(s) of [{X.shape[0]}] pairs, d=1, R={Y.shape[1]})")
+    assert repr(solar).endswith(
+        f"; 1 local model(s) of [{X.shape[0]}] pairs, a base model of 6 inducing inputs, d=1, R={Y.shape[1]})"
+    )
     assert repr(solar.snapshot()) == (
         f"PredictorSnapshot(K=1 models + a fallback expert, M=[6, 6], d=1, R={Y.shape[1]}, "
         "weighting='precision', weighting_variance='latent', numpy_only=True)"

@@ -364,8 +364,9 @@ class SolarGP:
     def update(self, X, Y) -> None:
         """Learn a batch of new pairs (§III-2, §III-3).
 
-        The base model is updated and optimised with every pair (under ``base_collapse_guard`` again,
-        its kernel and noise held, if the optimum explains the outputs as noise) and W refreshed from
+        The base model is updated and optimised with every pair, its inducing inputs grown under
+        ``base_growth`` (under ``base_collapse_guard`` again, its kernel and noise held, if the optimum
+        explains the outputs as noise) and W refreshed from
         it; each pair then goes to its nearest local model or opens a new one (eq. 11), and under
         ``share_radius`` also to every existing local model whose center is that near; every local
         model that received pairs is updated from its own previous state (a new one from the base
@@ -766,7 +767,8 @@ class SolarGP:
             return f"{type(self).__name__}({settings}; not initialised)"
         return (
             f"{type(self).__name__}({settings}; {self.num_models} local model(s) of "
-            f"{self.pair_counts.tolist()} pairs, d={self.input_dim}, R={self.output_dim})"
+            f"{self.pair_counts.tolist()} pairs, a base model of {self._state.base.Z.shape[0]} inducing "
+            f"inputs, d={self.input_dim}, R={self.output_dim})"
         )
 
 
