@@ -709,6 +709,24 @@ def test_cap_with_drop_counts_and_warns(caplog):
     assert "dropped" in caplog.text
 
 
+def test_pairs_dropped_at_the_cap_grow_the_base_model():
+    def capped(base_growth):
+        settings = {
+            "num_inducing": 6,
+            "w_gen": 0.9,
+            "max_models": 1,
+            "on_cap": "drop",
+            "max_iters": 5,
+            "seed": 0,
+        }
+        return grown(SolarGP(base_growth=base_growth, **settings), 4)
+
+    solar = capped(5)
+    assert solar.num_unassigned == 0 and solar.num_dropped >= 10
+    assert solar.base_model.Z.shape[0] > 6
+    assert capped(None).base_model.Z.shape[0] == 6
+
+
 # ---------------------------------------------------------------- prediction and snapshot
 
 
