@@ -30,6 +30,7 @@ from scipy.spatial.distance import cdist
 from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.runner import ModelConfig, build_model, run_case
 from solar_gp.experiment.scenarios import load_scenarios
+from solar_gp.local.partition import log_proximity
 from solar_gp.metrics import rmse
 
 QUANTILES = (0.1, 0.5, 0.9)
@@ -77,8 +78,7 @@ def agreement(name, seed, settings):
     mixture = (solar.predict(X)[0] - solar.output_offset) / solar.output_scale
     base_mean, base_var = solar.base_model.predict(X, include_likelihood=False)
     z = np.max(np.abs(mixture - base_mean), axis=1) / np.sqrt(base_var[:, 0])
-    diff = X[:, None, :] - solar.centers[None, :, :]
-    nearest = np.argmin(np.einsum("nkd,d->nk", diff * diff, solar.W), axis=1)
+    nearest = np.argmax(log_proximity(X, solar.centers, solar.W), axis=1)
     local_var = np.stack([m.predict(X, include_likelihood=False)[1][:, 0] for m in solar.local_models])
     base_surer = float(np.mean(base_var[:, 0] < local_var[nearest, np.arange(X.shape[0])]))
     return seed, 1e3 * result.summary()["frozen_rmse"], np.quantile(z, QUANTILES), base_surer
