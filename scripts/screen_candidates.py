@@ -1,23 +1,25 @@
 """Screen candidate SolarGP defaults on the scenario suite: SOLAR-GP runs only, then a table of all labels.
 
     python scripts/screen_candidates.py LABEL [--set KEY=VALUE ...] [--base-factor F] [--names ...]
-        [--seeds 0 1 2] [--jobs 2] [--out results/scenarios]
+        [--dir configs/scenarios] [--seeds 0 1 2] [--jobs 2] [--out results/scenarios]
     python scripts/screen_candidates.py --table LABEL [LABEL ...] [--out results/scenarios]
     python scripts/screen_candidates.py --against LABEL [LABEL ...] [--out results/scenarios]
     python scripts/screen_candidates.py --gap LABEL [LABEL ...] [--out results/scenarios]
 
-The runs are the suite's own SOLAR-GP runs (``solar-gp bench scenarios --set ... --label LABEL``
-stores the same records), without the second round that trains one streaming SGP of SOLAR-GP's total
-inducing count, which costs more than everything else together. ``--base-factor F`` sets each
-scenario's ``base_inducing`` to F times its M. ``--table`` prints, per scenario, each label's
-SOLAR-GP error as mean (min-max) over seeds beside the stored SSGP (M) and SGPR refit; teleoperation
-scenarios in mm (frozen pass), streams in the units of the outputs (test RMSE). ``--against`` prints,
-per scenario and label, the mean (worst seed) and the seeds more than 5 % worse than the run's own base
-model alone / more than 3 times the label's median over seeds, then per label the geometric mean over
-scenarios of its mean error against the first label's, of the per-seed ratios, and the scenarios more
-than 5 % better / worse. ``--gap`` prints, per scenario and label, the label's error against the better,
-seed by seed, of its base model alone and SSGP (M): the worst seed's ratio, the seeds within 5 %
-of both (the floors' test) and the geometric mean over seeds. See docs/choices.md.
+The runs are the suite's own SOLAR-GP runs (``solar-gp bench scenarios --set ... --label LABEL`` stores
+the same records), without the second round that trains one streaming SGP of SOLAR-GP's total inducing
+count, which costs more than everything else together. ``--base-factor F`` sets each scenario's
+``base_inducing`` to F times its M; ``--dir configs/heldout`` runs the held-out variants (their
+comparators must be in ``--out`` already: ``solar-gp bench scenarios --dir configs/heldout``).
+``--table`` prints, per scenario, each label's SOLAR-GP error as mean (min-max) over seeds beside the
+stored SSGP (M) and SGPR refit; teleoperation scenarios in mm (frozen pass), streams in the units of the
+outputs (test RMSE). ``--against`` prints, per scenario and label, the mean (worst seed) and the seeds
+more than 5 % worse than the run's own base model alone / more than 3 times the label's median over
+seeds, then per label the geometric mean over scenarios of its mean error against the first label's, of
+the per-seed ratios, and the scenarios more than 5 % better / worse. ``--gap`` prints, per scenario and
+label, the label's error against the better, seed by seed, of its base model alone and SSGP (M): the
+worst seed's ratio, the seeds within 5 % of both (the floors' test) and the geometric mean over seeds.
+See docs/choices.md.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.scenarios import (
     BASE,
     COLLAPSE_RATIO,
+    SCENARIO_DIR,
     SGPR,
     SOLAR,
     SSGP,
@@ -42,9 +45,9 @@ from solar_gp.experiment.scenarios import (
 from solar_gp.experiment.sweep import execute_all, load_records
 
 
-def run(label, settings, base_factor, names, seeds, jobs, out):
+def run(label, settings, base_factor, names, seeds, jobs, out, directory):
     runs = []
-    for scenario in load_scenarios(names):
+    for scenario in load_scenarios(names, directory):
         options = dict(settings)
         if base_factor is not None:
             options["base_inducing"] = round(base_factor * scenario.num_inducing)
@@ -151,6 +154,7 @@ def main():
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--base-factor", type=float, default=None)
     parser.add_argument("--names", nargs="*", default=None)
+    parser.add_argument("--dir", default=SCENARIO_DIR, help="the scenarios' directory")
     parser.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", default="results/scenarios")
@@ -172,7 +176,7 @@ def main():
         return
     if not args.table:
         settings = parse_assignments(args.set)
-        run(args.labels[0], settings, args.base_factor, args.names, args.seeds, args.jobs, args.out)
+        run(args.labels[0], settings, args.base_factor, args.names, args.seeds, args.jobs, args.out, args.dir)
     table(args.labels, args.out)
 
 
