@@ -503,17 +503,21 @@ def test_predictor_outlives_a_killed_trainer_and_a_restarted_trainer_resumes(tmp
     environment = isolated_environment(domain)
     checkpoint = tmp_path / "model.npz"
 
-    def start(kind, **parameters):
+    def start(kind, scheduling=None, **parameters):
         return NodeProcess(
             kind,
             config_path,
             environment=environment,
             log_path=tmp_path / f"{kind}.log",
             parameters=parameters,
+            scheduling=scheduling,
         )
 
+    # The predictor at a real-time priority, as deployed (docs/ros.md, "Latency"): at normal priority
+    # one full-suite run of 2 cores left targets unanswered in each of the three streams after the kill.
+    realtime = Scheduling(executor="single-threaded", fifo_priority=10)
     processes = [start("sim-arm"), start("trainer", checkpoint_path=str(checkpoint))]
-    processes.append(start("predictor", max_snapshot_age=2.0))
+    processes.append(start("predictor", realtime, max_snapshot_age=2.0))
     try:
         with isolated_context(domain) as context:
             tester = DemoTester(config, processes=processes, context=context)
