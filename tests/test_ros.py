@@ -21,6 +21,7 @@ from geometry_msgs.msg import PointStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import MultiArrayDimension, UInt8MultiArray
 
@@ -82,13 +83,18 @@ def _answers_a_whole_stream(tester, waypoints, attempts: int = 3) -> bool:
     return any(tester.stream(waypoints, 20.0, settle=2.0)[2] == 0 for _ in range(attempts))
 
 
-def _solar_snapshot() -> PredictorSnapshot:
+def _solar_model() -> SolarGP:
+    """A small SolarGP from 2-D positions to the sines and cosines of three joints (the pentagon's)."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (30, 2))
     q = np.column_stack([X.sum(1), X[:, 0] - X[:, 1], X[:, 1]])
     model = SolarGP(num_inducing=10, max_iters=5, seed=0)
     model.initialize(X, np.hstack([np.sin(q), np.cos(q)]))
-    return model.snapshot()
+    return model
+
+
+def _solar_snapshot() -> PredictorSnapshot:
+    return _solar_model().snapshot()
 
 
 # ------------------------------------------------------------------------------------------- messages
@@ -430,6 +436,42 @@ def test_trainer_drops_malformed_and_stale_measurements_and_learns_only_good_pai
     learned = np.array([q for _, q in trainer._init_pairs])
     np.testing.assert_allclose(learned, np.array(good))
     np.testing.assert_allclose(np.array([x for x, _ in trainer._init_pairs]), robot.fk(np.array(good)))
+
+
+def test_a_subscriber_that_joins_later_without_history_is_sent_the_last_snapshot(graph, tmp_path):
+    """The trainer publishes its last snapshot again when the snapshot topic gains a subscriber, so a
+    predictor gets it even when the middleware's transient-local copy does not reach it: here a
+    volatile subscriber, which the middleware sends no earlier message, joins after the only publish."""
+    context, helper, add, spin = graph
+    config = load_config(TeleopConfig, PENTAGON)
+    model = _solar_model()
+    model.save(tmp_path / "model.npz")
+    trainer = add(
+        TrainerNode(
+            config,
+            context=context,
+            parameter_overrides=[
+                Parameter("babble", value=False),
+                Parameter("learning", value=False),
+                Parameter("checkpoint_path", value=str(tmp_path / "model.npz")),
+            ],
+            start_method="spawn",
+        )
+    )
+    spin(1.0)
+    assert trainer.num_published == 1
+    received = []
+    volatile = QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+    )
+    helper.create_subscription(UInt8MultiArray, "solar_gp/snapshot", received.append, volatile)
+    spin(5.0, until=lambda: received)
+    assert len(received) == 1 and trainer.num_published == 2
+    X = np.random.default_rng(1).uniform(-1, 1, (5, 2))
+    for a, b in zip(snapshot_from_message(received[0]).predict(X), model.snapshot().predict(X)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    spin(0.5)
+    assert len(received) == 1  # once per subscriber that joins, not at every poll
 
 
 def test_only_learning_changes_while_the_trainer_runs(graph):

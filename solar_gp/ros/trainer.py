@@ -137,6 +137,7 @@ class TrainerNode(Node):
         self.drops = DropLog(self.get_logger())
 
         self._snapshot_publisher = self.create_publisher(UInt8MultiArray, s.snapshot_topic, SNAPSHOT_QOS)
+        self._snapshot_subscribers = 0
         self._status_publisher = self.create_publisher(DiagnosticStatus, s.trainer_status_topic, 10)
         self._command_publisher = self.create_publisher(JointState, s.joint_command_topic, 10)
         self.create_subscription(JointState, s.joint_states_topic, self._on_joint_state, 100)
@@ -271,7 +272,9 @@ class TrainerNode(Node):
         self._publish(self.model.snapshot())
 
     def _poll(self) -> None:
-        """Publish the trainer's newest snapshot, if new (raises TrainerError if the process failed)."""
+        """Publish the trainer's newest snapshot, if new (raises TrainerError if the process failed), and
+        the last one again when a subscriber has joined since the last poll."""
+        self._republish_to_new_subscribers()
         if self._starting is not None and self._starting.done():
             self._finish_starting()
         if self._trainer is None:
@@ -347,6 +350,18 @@ class TrainerNode(Node):
                 self.counts["updates"] += 1
                 self.counts["updated_pairs"] += report.num_pairs
         self._reports_seen = len(trainer.reports)
+
+    def _republish_to_new_subscribers(self) -> None:
+        """Publish the last snapshot again if the snapshot topic has more subscribers than at the last poll.
+
+        The topic is transient local, so a subscriber that joins later is sent the last snapshot by the
+        middleware; a predictor that did not get it that way (seen once in a full test run: a restarted
+        trainer's first snapshot never reached the running predictor) gets it live here.
+        """
+        subscribers = self._snapshot_publisher.get_subscription_count()
+        if subscribers > self._snapshot_subscribers and self._published is not None:
+            self._publish(self._published)
+        self._snapshot_subscribers = subscribers
 
     def _publish(self, snapshot) -> None:
         self._snapshot_publisher.publish(snapshot_message(snapshot))
