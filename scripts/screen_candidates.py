@@ -29,6 +29,7 @@ import collections
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import gmean
 
 from solar_gp.experiment.config import parse_assignments
 from solar_gp.experiment.scenarios import (
@@ -114,9 +115,9 @@ def against(labels, out):
     print("|---|---|---|---|")
     for label in labels:
         r = np.array(ratios[label])
-        seed_mean = np.exp(np.mean(np.log(seed_ratios[label])))
+        seed_mean = gmean(seed_ratios[label])
         print(
-            f"| {label} | {np.exp(np.mean(np.log(r))):.3f} | {seed_mean:.3f} "
+            f"| {label} | {gmean(r):.3f} | {seed_mean:.3f} "
             f"| {int(np.sum(r < 1 - WITHIN))} / {int(np.sum(r > 1 + WITHIN))} |"
         )
 
@@ -142,7 +143,7 @@ def gap(labels, out):
             ratio = x / np.minimum(b, m)
             print(
                 f"| {case} | {label} | {int(np.sum(b < m))}/{len(seeds)} | {ratio.max():.3f} "
-                f"| {int(np.sum(ratio <= 1 + WITHIN))}/{len(seeds)} | {np.exp(np.mean(np.log(ratio))):.3f} |"
+                f"| {int(np.sum(ratio <= 1 + WITHIN))}/{len(seeds)} | {gmean(ratio):.3f} |"
             )
 
 
