@@ -271,3 +271,47 @@ def test_mixture_predict_with_a_fallback_expert_and_an_output_scale():
     assert not np.allclose(mean, scale * expected_mean)  # the fallback's proximity is not a center's
     with pytest.raises(ValueError, match="fallback_log_proximity"):
         mixture_predict(models, centers, W, X, fallback=fallback, fallback_log_proximity=-np.inf)
+
+
+def test_fallback_shares_blend_each_local_prediction_with_the_fallback_expert():
+    """Handing a share b_k of model k's weight to the fallback is the mixture of the blends
+    ``b_k N(fallback) + (1 - b_k) N(model k)``, each weighted by the rule's p_k."""
+    rng = np.random.default_rng(11)
+    models, centers, W = (
+        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0), sparse_gp(rng, -1.0)],
+        np.array([[0.0, 0.0], [2.0, 2.0], [-1.0, -1.0]]),
+        np.ones(2),
+    )
+    fallback, shares = sparse_gp(rng, 1.0), np.array([0.0, 0.7, 1.0])
+    X = rng.normal(size=(8, 2)) + 0.5
+    options = dict(weighting="precision", fallback=fallback, fallback_log_proximity=-1.0)
+    mean, var = mixture_predict(models, centers, W, X, **options, fallback_shares=shares)
+    predictions = [m.predict(X) for m in [*models, fallback]]
+    log_w = np.hstack([log_proximity(X, centers, W), np.full((8, 1), -1.0)])
+    p = normalised_rows(np.exp(log_w) / np.hstack([v for _, v in predictions]))
+    (mu_f, v_f), b = predictions[-1], shares[:, None, None]
+    v_f = np.broadcast_to(v_f, mu_f.shape)
+    mu = np.stack([m for m, _ in predictions[:-1]])
+    v = np.stack([np.broadcast_to(s, m.shape) for m, s in predictions[:-1]])
+    blended_mean = (1 - b) * mu + b * mu_f
+    blended_var = (1 - b) * v + b * v_f + b * (1 - b) * (mu - mu_f) ** 2
+    expected = combine(p, np.concatenate([blended_mean, mu_f[None]]), np.concatenate([blended_var, [v_f]]))
+    np.testing.assert_allclose(mean, expected[0], rtol=1e-12)
+    np.testing.assert_allclose(var, expected[1], rtol=1e-12)
+    unshared = mixture_predict(models, centers, W, X, **options)
+    np.testing.assert_allclose(
+        mixture_predict(models, centers, W, X, **options, fallback_shares=np.zeros(3))[0], unshared[0]
+    )
+    assert not np.allclose(mean, unshared[0])
+
+
+def test_fallback_shares_are_checked():
+    rng = np.random.default_rng(12)
+    models, centers, W = [sparse_gp(rng, 0.0)], np.zeros((1, 2)), np.ones(2)
+    X = rng.normal(size=(3, 2))
+    with pytest.raises(ValueError, match="fallback expert"):
+        mixture_predict(models, centers, W, X, fallback_shares=[0.5])
+    options = dict(fallback=sparse_gp(rng, 1.0), fallback_log_proximity=-1.0)
+    for shares in ([1.5], [0.2, 0.3], [np.nan]):
+        with pytest.raises(ValueError, match="fallback_shares must be 1 numbers in"):
+            mixture_predict(models, centers, W, X, **options, fallback_shares=shares)

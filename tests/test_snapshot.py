@@ -154,6 +154,31 @@ def test_fallback_expert_and_output_scale_equal_reference(kernel, num_queries):
     )
 
 
+@pytest.mark.parametrize("kernel", ["rbf", "matern52"])
+@pytest.mark.parametrize("num_queries", [1, 200])
+def test_fallback_shares_equal_reference(kernel, num_queries):
+    models, centers, W = first(5, 2, kernel)
+    options = {
+        "weighting": "precision",
+        "weighting_variance": "latent",
+        "fallback": models[4],
+        "fallback_log_proximity": -1.5,
+        "fallback_shares": [0.0, 0.25, 0.9, 1.0],
+    }
+    snapshot = PredictorSnapshot.from_models(models[:4], centers[:4], W, **options)
+    np.testing.assert_array_equal(snapshot.fallback_shares, options["fallback_shares"])
+    assert not snapshot.fallback_shares.flags.writeable
+    X = queries(np.random.default_rng(num_queries), centers, num_queries)
+    restored = pickle.loads(pickle.dumps(snapshot))
+    assert_matches_reference(restored, models[:4], centers[:4], W, X, **options)
+    with pytest.raises(ValueError, match="fallback_shares must be 4 numbers"):
+        PredictorSnapshot.from_models(
+            models[:4], centers[:4], W, **(options | {"fallback_shares": [2, 0, 0, 0]})
+        )
+    with pytest.raises(ValueError, match="need a fallback expert"):
+        PredictorSnapshot.from_models(models[:4], centers[:4], W, fallback_shares=[0.5] * 4)
+
+
 def test_far_queries_equal_reference():
     models, centers, W = first(4, 2)
     X = np.array([[40.0, -35.0, 20.0], [-60.0, 0.0, 0.0]])  # every w_k underflows in linear space
@@ -247,7 +272,7 @@ def test_properties():
     np.testing.assert_array_equal(snapshot.num_inducing, [4, 9, 6])
     np.testing.assert_array_equal(snapshot.centers, centers)
     np.testing.assert_array_equal(snapshot.W, W)
-    assert (snapshot.weighting, snapshot.top_k) == ("paper", None)
+    assert (snapshot.weighting, snapshot.top_k, snapshot.fallback_shares) == ("paper", None, None)
 
 
 @pytest.mark.parametrize(

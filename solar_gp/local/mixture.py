@@ -37,6 +37,9 @@ Which variance ``V_k`` the rules weigh by (``WEIGHTING_VARIANCES``):
     region by it under ``"predictive"``.
 
 The mixture's own variance is that of the predictive densities either way (noise included).
+
+A fallback expert (one more model, of a constant log proximity) can also take a share of each local
+model's weight (``fallback_shares``, see :func:`shared_weights`).
 """
 
 import numpy as np
@@ -124,6 +127,7 @@ def mixture_predict(
     output_offset=None,
     fallback=None,
     fallback_log_proximity=None,
+    fallback_shares=None,
 ):
     """Reference local-model prediction: each model's ``predict``, weighted and combined.
 
@@ -146,6 +150,8 @@ def mixture_predict(
     :param fallback: one more model, an expert with no center whose log proximity is
         ``fallback_log_proximity`` at every query
     :param fallback_log_proximity: a finite number, required with ``fallback``
+    :param fallback_shares: None, or ``[K]`` numbers in [0, 1] (with ``fallback``): the share of each
+        local model's weight handed to the fallback expert (see :func:`shared_weights`)
     :returns: ``(mean, var)``, each ``[N, R]``
     """
     check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
@@ -163,8 +169,34 @@ def mixture_predict(
     variances = latent + noise[:, None, None]
     weighed = latent if weighting_variance == "latent" else variances
     p = mixture_weights(log_w, weighed.mean(axis=2).T, weighting, top_k=top_k)
+    if fallback_shares is not None:
+        if fallback is None:
+            raise ValueError("fallback_shares are shares of the local models' weights for a fallback expert")
+        p = shared_weights(p, check_fallback_shares(fallback_shares, len(models) - 1))
     mean, var = combine(p, means, variances)
     return (mean if output_offset is None else mean + np.asarray(output_offset, dtype=float)), var
+
+
+def shared_weights(p, shares):
+    """The weights ``p`` [N, K + 1] of K local models and a fallback expert (the last), once each local
+    model k has handed the share ``shares[k]`` of its weight to the fallback expert.
+
+    The mixture is then that of each local model's prediction blended with the fallback expert's,
+    ``shares[k] N(mu_fallback, v_fallback) + (1 - shares[k]) N(mu_k, v_k)``, weighted by ``p``.
+    """
+    handed = p[:, :-1] * shares  # [N, K]
+    shared = p.copy()
+    shared[:, :-1] -= handed
+    shared[:, -1] += handed.sum(axis=1)
+    return shared
+
+
+def check_fallback_shares(shares, num_models):
+    """``shares`` as ``[num_models]`` floats, which must lie in [0, 1]."""
+    shares = np.array(shares, dtype=float).reshape(-1)
+    if shares.shape != (num_models,) or not np.all((shares >= 0.0) & (shares <= 1.0)):
+        raise ValueError(f"fallback_shares must be {num_models} numbers in [0, 1], got {shares!r}")
+    return shares
 
 
 def _noise_variance(model):

@@ -13,7 +13,8 @@ For each local model k with inducing inputs ``Z_k`` the predictive moments at ``
     v_k(x)  = f_k(x) + noise_k
 
 which are then weighted by a rule of :mod:`solar_gp.local.mixture` (by ``v_k`` or by the latent
-``f_k``, the snapshot's ``weighting_variance``) and combined; the mixture's mean is shifted by the
+``f_k``, the snapshot's ``weighting_variance``), each local model's weight shared with a fallback expert
+if the snapshot has ``fallback_shares``, and combined; the mixture's mean is shifted by the
 snapshot's ``output_offset`` (zeros unless its model centered its outputs).
 """
 
@@ -31,7 +32,9 @@ from solar_gp.local.mixture import (
     _check_log_proximity,
     _moments,
     _weights,
+    check_fallback_shares,
     check_rule,
+    shared_weights,
 )
 from solar_gp.local.partition import _check_metric
 from solar_gp.validation import as_matrix, check_choice
@@ -54,6 +57,7 @@ _STATE = (
     "_top_k",
     "_weighting_variance",
     "_fallback_log_proximity",
+    "_fallback_shares",
     "_output_offset",
 )
 """The pickled attributes."""
@@ -119,6 +123,10 @@ class PredictorSnapshot:
         rule weighs each model by its predictive variance or by that of f alone
     :param fallback_log_proximity: None, or a finite number: then there is one model more than centers,
         the last, a fallback expert whose log proximity is this number at every query
+    :param fallback_shares: None, or (with a fallback expert) ``[K]`` numbers in [0, 1]: the share of
+        each local model's weight the fallback expert takes
+        (:func:`~solar_gp.local.mixture.shared_weights`)
+    :param output_offset: ``c`` ``[R]`` added to the mixture's mean (None: zeros)
     """
 
     __slots__ = _STATE + _DERIVED
@@ -137,6 +145,7 @@ class PredictorSnapshot:
         top_k=None,
         weighting_variance="predictive",
         fallback_log_proximity=None,
+        fallback_shares=None,
         output_offset=None,
     ):
         top_k = check_rule(weighting, top_k)
@@ -146,6 +155,10 @@ class PredictorSnapshot:
         if fallback_log_proximity is not None:
             fallback_log_proximity = _check_log_proximity(fallback_log_proximity)
         num_models = centers.shape[0] + (fallback_log_proximity is not None)
+        if fallback_shares is not None:
+            if fallback_log_proximity is None:
+                raise ValueError("fallback_shares need a fallback expert (fallback_log_proximity)")
+            fallback_shares = check_fallback_shares(fallback_shares, centers.shape[0])
         W = _check_metric(W, input_dim)
         Z, woodbury_vector, woodbury_inv = _check_posteriors(
             Z, woodbury_vector, woodbury_inv, num_models, input_dim
@@ -174,6 +187,7 @@ class PredictorSnapshot:
             "_top_k": top_k,
             "_weighting_variance": weighting_variance,
             "_fallback_log_proximity": fallback_log_proximity,
+            "_fallback_shares": fallback_shares,
             "_output_offset": output_offset,
         }
         if not isinstance(kernels, RBFKernels):
@@ -207,6 +221,7 @@ class PredictorSnapshot:
         output_offset=None,
         fallback=None,
         fallback_log_proximity=None,
+        fallback_shares=None,
     ):
         """Snapshot of K GPy sparse GP models with Gaussian likelihoods.
 
@@ -226,6 +241,7 @@ class PredictorSnapshot:
         :param output_offset: ``c`` ``[R]``: the models predict ``(y - c) / s``; None for zeros
         :param fallback: one more model, a fallback expert (see ``fallback_log_proximity``)
         :param fallback_log_proximity: the fallback expert's log proximity at every query
+        :param fallback_shares: see the constructor
         """
         models = [_predictive(m) for m in list(models) + ([] if fallback is None else [fallback])]
         if not (np.isfinite(output_scale) and output_scale > 0):
@@ -243,6 +259,7 @@ class PredictorSnapshot:
             top_k=top_k,
             weighting_variance=weighting_variance,
             fallback_log_proximity=None if fallback is None else fallback_log_proximity,
+            fallback_shares=fallback_shares,
             output_offset=output_offset,
         )
 
@@ -271,6 +288,8 @@ class PredictorSnapshot:
         var = latent + self._noise_variance  # [N, K]
         weighed = latent if self._weighting_variance == "latent" else var
         p = _weights(log_w, weighed, self._weighting, self._top_k)  # [N, K]
+        if self._fallback_shares is not None:
+            p = shared_weights(p, self._fallback_shares)
         mean, var = _moments(p, means, var[:, :, None])
         mean += self._output_offset
         return mean, var
@@ -366,6 +385,11 @@ class PredictorSnapshot:
     def output_offset(self):
         """``c``, ``[R]``, added to every model's mean."""
         return self._output_offset
+
+    @property
+    def fallback_shares(self):
+        """The share of each local model's weight the fallback expert takes, ``[K]``, or None."""
+        return self._fallback_shares
 
     @property
     def numpy_only(self):
