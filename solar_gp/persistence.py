@@ -34,13 +34,14 @@ import paramz
 from .gp import OSGPR, StreamingPrior, linalg
 from .gp.lazy import LazyOSGPR
 from .local.partition import Partition
+from .local.reservoir import PairReservoir
 from .local.snapshot import PredictorSnapshot, RBFKernels
 from .local.solar import SolarGP, _State
 
 logger = logging.getLogger(__name__)
 
 FORMAT_NAME = "solar_gp model"
-FORMAT_VERSION = 11
+FORMAT_VERSION = 12
 READABLE_VERSIONS = {
     "OSGPR": tuple(range(1, FORMAT_VERSION + 1)),
     "SolarGP": tuple(range(1, FORMAT_VERSION + 1)),
@@ -54,7 +55,8 @@ version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 anoth
 (:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already), version 8
 another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`), version 10
 another and a state field, also a snapshot's (:data:`BEFORE_VERSION_10`), version 11 two more SolarGP
-settings (:data:`SOLAR_BEFORE_VERSION_11`)."""
+settings (:data:`SOLAR_BEFORE_VERSION_11`), version 12 two more and three state fields, and a snapshot's
+fallback shares (:data:`BEFORE_VERSION_12`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -96,6 +98,14 @@ SOLAR_BEFORE_VERSION_11 = {"settings": {"base_growth": None, "max_base_inducing"
 """What a SolarGP saved before format version 11 did without the settings that version added: the base
 model kept ``base_inducing`` inducing inputs."""
 
+BEFORE_VERSION_12 = {
+    "settings": {"fallback_share": "none", "validation_pairs": 30},
+    "state": ("reservoir", "reservoir_rng", "fallback_shares"),
+}
+"""What a SolarGP or a snapshot saved before format version 12 did without the settings and the state
+fields that version added: the base model took no share of the local models' weights, and no pairs were
+kept to score one (the state fields None)."""
+
 SOLAR_SETTINGS_ADDED = (
     (3, SOLAR_BEFORE_VERSION_3["settings"]),
     (4, SOLAR_BEFORE_VERSION_4["settings"]),
@@ -106,6 +116,7 @@ SOLAR_SETTINGS_ADDED = (
     (9, SOLAR_BEFORE_VERSION_9["settings"]),
     (10, BEFORE_VERSION_10["settings"]),
     (11, SOLAR_BEFORE_VERSION_11["settings"]),
+    (12, BEFORE_VERSION_12["settings"]),
 )
 """The format version that added each group of SolarGP settings, and the values a file saved before it
 loads with (what the model did then)."""
@@ -536,13 +547,20 @@ def _decode_solar(meta: dict, reader: _Reader) -> SolarGP:
     names = [field.name for field in dataclasses.fields(_State)]
     if not isinstance(state, dict):
         raise ValueError(f"the state must hold exactly the fields {names}")
-    missing = [] if version >= 10 else [name for name in BEFORE_VERSION_10["state"] if name not in state]
+    missing = [
+        name
+        for added_in, fields in ((10, BEFORE_VERSION_10["state"]), (12, BEFORE_VERSION_12["state"]))
+        if version < added_in
+        for name in fields
+        if name not in state
+    ]
     if set(state) | set(missing) != set(names):
         raise ValueError(f"the state must hold exactly the fields {names}")
     fields = {name: _decode_value(state[name], reader) for name in names if name not in missing}
-    if missing:
+    if "output_offset" in missing:
         base = fields["base"]
         fields["output_offset"] = np.zeros(base.output_dim) if isinstance(base, OSGPR) else None
+    fields.update({name: None for name in BEFORE_VERSION_12["state"] if name in missing})
     _check_solar_state(fields)
     fields["base"], fields["local"] = _lazy(fields["base"]), _lazy(fields["local"])
     model._state = _State(**fields)
@@ -593,6 +611,26 @@ def _check_solar_state(fields: dict) -> None:
             and np.all(np.isfinite(offset))
         ):
             raise ValueError(f"the output offset must be {base.output_dim} finite numbers")
+        _check_reservoir_state(fields, len(local), partition.input_dim, base.output_dim)
+
+
+def _check_reservoir_state(fields: dict, num_models: int, input_dim: int, output_dim: int) -> None:
+    """The kept pairs, their generator and the fallback shares: all None, or one of each for K models."""
+    reservoir, rng, shares = (fields.get(name) for name in BEFORE_VERSION_12["state"])
+    if reservoir is None and rng is None and shares is None:
+        return
+    if not (
+        isinstance(reservoir, PairReservoir)
+        and isinstance(rng, np.random.Generator)
+        and isinstance(shares, np.ndarray)
+    ):
+        raise ValueError("the kept pairs, their generator and the fallback shares must all be saved, or none")
+    if reservoir.num_models != num_models or reservoir.inputs.shape[1] != input_dim:
+        raise ValueError(f"the kept pairs must be of {num_models} models of {input_dim} inputs")
+    if reservoir.outputs.shape[1] != output_dim:
+        raise ValueError(f"the kept pairs must have {output_dim} outputs")
+    if shares.shape != (num_models,) or not np.all((shares >= 0.0) & (shares <= 1.0)):
+        raise ValueError(f"the fallback shares must be {num_models} numbers in [0, 1]")
 
 
 def _encode_value(value, writer: _Writer, name: str) -> dict:
@@ -613,6 +651,20 @@ def _encode_value(value, writer: _Writer, name: str) -> dict:
             "type": "Partition",
             "centers": writer.add(f"{name}.centers", value.centers),
             "counts": writer.add(f"{name}.counts", value.counts, dtype=np.int64),
+        }
+    if isinstance(value, PairReservoir):
+        return {
+            "type": "PairReservoir",
+            "size": value.size,
+            **{
+                part: writer.add(f"{name}.{part}", getattr(value, part), dtype=dtype)
+                for part, dtype in (
+                    ("inputs", float),
+                    ("outputs", float),
+                    ("owners", np.int64),
+                    ("seen", np.int64),
+                )
+            },
         }
     if isinstance(value, np.random.Generator):
         state = value.bit_generator.state
@@ -640,6 +692,14 @@ def _decode_value(meta: dict, reader: _Reader):
     if kind == "Partition":
         return Partition(
             reader.array(_field(meta, "centers", str), 2), reader.array(_field(meta, "counts", str), 1)
+        )
+    if kind == "PairReservoir":
+        return PairReservoir(
+            reader.array(_field(meta, "inputs", str), 2),
+            reader.array(_field(meta, "outputs", str), 2),
+            reader.array(_field(meta, "owners", str), 1),
+            reader.array(_field(meta, "seen", str), 1),
+            _field(meta, "size", int),
         )
     if kind == "Generator":
         state = _field(meta, "state", dict)
@@ -685,6 +745,8 @@ def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
             ],
         }
     meta["output_offset"] = writer.add("snapshot.output_offset", state["_output_offset"])
+    shares = state["_fallback_shares"]
+    meta["fallback_shares"] = None if shares is None else writer.add("snapshot.fallback_shares", shares)
     meta["mixture"] = {
         "weighting": snapshot.weighting,
         "top_k": snapshot.top_k,
@@ -713,6 +775,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         if reader.metadata["format_version"] >= 10
         else None
     )
+    shares = meta.get("fallback_shares") if reader.metadata["format_version"] >= 12 else None
     common = dict(
         centers=arrays["centers"],
         W=arrays["W"],
@@ -721,6 +784,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
         noise_variance=arrays["noise_variance"],
         output_offset=output_offset,
+        fallback_shares=None if shares is None else reader.array(_field(meta, "fallback_shares", str), 1),
         **mixture,
     )
     kernel = _field(meta, "kernel", dict)

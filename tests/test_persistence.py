@@ -225,7 +225,7 @@ def test_version_1_model_files_load_and_version_1_snapshots_are_refused(saved, t
 def as_saved_before(version: int):
     """A rewrite of a SolarGP file's metadata as format version ``version - 1`` wrote it: without the
     settings added from ``version`` on (``persistence.SOLAR_SETTINGS_ADDED``) and without the state
-    fields of versions 3 and 10 when it is older."""
+    fields of versions 3, 10 and 12 when it is older."""
 
     def rewrite(metadata, arrays):
         metadata["format_version"] = version - 1
@@ -239,6 +239,9 @@ def as_saved_before(version: int):
                 del body["state"][name]
         if version <= 10 and body["state"] is not None:
             for name in persistence.BEFORE_VERSION_10["state"]:
+                del body["state"][name]
+        if version <= 12 and body["state"] is not None:
+            for name in persistence.BEFORE_VERSION_12["state"]:
                 del body["state"][name]
 
     return rewrite
@@ -254,7 +257,9 @@ def loaded_as_saved_before(model: SolarGP, rewrite, path) -> SolarGP:
 
 def saved_before(rewrite, path, **settings):
     """A SolarGP of several local models (with ``settings``), the same saved, rewritten by ``rewrite``
-    and loaded, and the generator of their pairs: ``(model, loaded, rng)``."""
+    and loaded, and the generator of their pairs: ``(model, loaded, rng)``. Before version 12 no model
+    gave the base model a share of the local models' weights (``fallback_share="none"``)."""
+    settings = {"fallback_share": "none"} | settings
     model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0, **settings)
     rng = np.random.default_rng(0)
     model.initialize(*pairs(rng, 20))
@@ -275,6 +280,53 @@ def assert_update_alike(model: SolarGP, loaded: SolarGP, rng) -> None:
     model.update(*batch)
     loaded.update(*batch)
     assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+
+
+def test_a_solar_gp_saved_before_version_12_gives_the_base_model_no_share(tmp_path):
+    before, loaded, rng = saved_before(as_saved_before(12), tmp_path / "solar_v11.npz")
+    assert loaded.fallback_share == "none" and loaded.validation_pairs == 30
+    assert loaded._state.reservoir is None and loaded._state.fallback_shares is None
+    assert SolarGP(8).fallback_share == "pooled"
+    X = np.random.default_rng(8).uniform(-2, 2, size=(6, 2))
+    assert_same_prediction(before.snapshot(), loaded.snapshot(), X)
+    assert_update_alike(before, loaded, rng)
+
+
+def test_a_solar_gp_keeps_its_pairs_and_shares_through_the_file():
+    rng = np.random.default_rng(0)
+    model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0, validation_pairs=6)
+    model.initialize(*pairs(rng, 20))
+    model.update(*pairs(rng, 30))
+    assert model.num_models >= 4 and np.any(model.fallback_shares > 0)
+    loaded = round_tripped(model)
+    assert loaded.validation_pairs == 6
+    assert same(model._state.reservoir, loaded._state.reservoir)
+    np.testing.assert_array_equal(loaded.fallback_shares, model.fallback_shares)
+    assert_same_prediction(model, loaded, np.random.default_rng(8).uniform(-2, 2, size=(6, 2)))
+    assert_update_alike(model, loaded, rng)
+    assert same(model._state.reservoir, loaded._state.reservoir)
+    buffer = io.BytesIO()
+    model.snapshot().save(buffer)
+    snapshot = PredictorSnapshot.load(io.BytesIO(buffer.getvalue()))
+    np.testing.assert_array_equal(snapshot.fallback_shares, model.fallback_shares)
+
+
+def test_a_snapshot_saved_before_version_12_has_no_fallback_shares(tmp_path):
+    model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    rng = np.random.default_rng(0)
+    model.initialize(*pairs(rng, 20))
+    model.update(*pairs(rng, 30))
+    buffer = io.BytesIO()
+    model.snapshot().save(buffer)
+
+    def as_version_11(metadata, arrays):
+        metadata["format_version"] = 11
+        name = metadata["PredictorSnapshot"].pop("fallback_shares")
+        del arrays[name], metadata["arrays"][name]
+
+    path = tmp_path / "snapshot_v11.npz"
+    path.write_bytes(rewritten(buffer.getvalue(), as_version_11))
+    assert PredictorSnapshot.load(path).fallback_shares is None
 
 
 def test_a_solar_gp_saved_before_version_11_keeps_its_base_model_of_fixed_size(tmp_path):
@@ -361,7 +413,14 @@ def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_
 
 def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
     before = SolarGP(
-        8, 0.9, weighting_variance="predictive", weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0
+        8,
+        0.9,
+        weighting_variance="predictive",
+        weighting_sharpness=4.0,
+        fallback_share="none",
+        min_new_pairs=1,
+        max_iters=5,
+        seed=0,
     )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
@@ -379,7 +438,7 @@ def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_varia
 
 
 def test_a_snapshot_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
-    model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
+    model = SolarGP(8, 0.9, fallback_share="none", min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     model.initialize(*pairs(rng, 20))
     model.update(*pairs(rng, 30))
@@ -403,7 +462,14 @@ def test_a_snapshot_saved_before_version_6_weighs_its_models_by_predictive_varia
 
 def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generation_distance(tmp_path):
     before = SolarGP(
-        8, 0.9, weighting_variance="predictive", weighting_sharpness=4.0, min_new_pairs=1, max_iters=5, seed=0
+        8,
+        0.9,
+        weighting_variance="predictive",
+        weighting_sharpness=4.0,
+        fallback_share="none",
+        min_new_pairs=1,
+        max_iters=5,
+        seed=0,
     )
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
@@ -428,6 +494,7 @@ def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise
         weighting_variance="predictive",
         weighting_sharpness=4.0,
         new_model_noise="base",
+        fallback_share="none",
         min_new_pairs=1,
         max_iters=5,
         seed=0,
@@ -453,6 +520,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
         new_model_noise="base",
         weighting_variance="predictive",
         weighting_sharpness=4.0,
+        fallback_share="none",
         max_iters=5,
         seed=0,
     )
@@ -582,13 +650,18 @@ def tamper_array(metadata, arrays):
     arrays[name] = arrays[name] + 1e-9
 
 
+def swap_shares_for_the_kept_inputs(metadata, arrays):
+    state = metadata["SolarGP"]["state"]
+    state["fallback_shares"] = {"type": "array", "value": state["reservoir"]["inputs"]}
+
+
 DAMAGES = {
     "truncated": (lambda data: data[: len(data) // 2], "truncated or corrupted"),
     "empty": (lambda data: b"", "not a solar_gp model file|truncated or corrupted"),
     "corrupted": (lambda data: data[:2000] + bytes([data[2000] ^ 0xFF]) + data[2001:], "corrupted|checksum"),
     "wrong version": (
         lambda data: rewritten(data, lambda m, a: m.update(format_version=99)),
-        "format version 99; this package .* reads versions 1 to 11",
+        "format version 99; this package .* reads versions 1 to 12",
     ),
     "tampered array": (lambda data: rewritten(data, tamper_array), "does not match its SHA-256 checksum"),
     "missing array": (
@@ -598,6 +671,14 @@ DAMAGES = {
     "tampered setting": (
         lambda data: rewritten(data, lambda m, a: m["SolarGP"]["settings"]["w_gen"].update(value=2.0)),
         "w_gen must be in",
+    ),
+    "kept pairs of no size": (
+        lambda data: rewritten(data, lambda m, a: m["SolarGP"]["state"]["reservoir"].update(size=0)),
+        "a reservoir's size must be a positive integer",
+    ),
+    "shares of the wrong models": (
+        lambda data: rewritten(data, swap_shares_for_the_kept_inputs),
+        "the fallback shares must be",
     ),
     "kernel class not allowed": (
         lambda data: rewritten(data, lambda m, a: set_kernel_class(m, a, "GPy.util.linalg.jitchol")),

@@ -42,6 +42,7 @@ def state_of(solar):
         solar.W.copy(),
         *solar.predict(Xs),
         solar.base_model.param_array.copy(),
+        solar.fallback_shares,
     )
 
 
@@ -497,7 +498,13 @@ def test_outputs_are_not_centered_by_default():
 def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_distance():
     solar = grown(
         SolarGP(
-            num_inducing=6, w_gen=0.8, base_fallback=True, scale_outputs=False, max_iters=MAX_ITERS, seed=0
+            num_inducing=6,
+            w_gen=0.8,
+            base_fallback=True,
+            fallback_share="none",
+            scale_outputs=False,
+            max_iters=MAX_ITERS,
+            seed=0,
         ),
         5,
     )
@@ -516,6 +523,85 @@ def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_dist
     assert p[-1, -1] > 0.5  # beyond the last model's pairs the base model carries the prediction
     for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
         np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+
+
+def noisy_grown(**settings):
+    """Six noisy adjacent batches: five local models whose own pairs the base model predicts about as
+    well as they do, so that every fallback share is far from 0 and from 1."""
+    solar = SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0, **settings)
+    solar.initialize(*sine_batch(0.0, 1.0, seed=0, noise=0.3))
+    for i in range(1, 6):
+        solar.update(*sine_batch(float(i), i + 1.0, seed=i, noise=0.3))
+    return solar
+
+
+def test_the_base_model_takes_its_fallback_share_of_each_local_models_weight():
+    solar = noisy_grown()
+    shares = solar.fallback_shares
+    assert solar.fallback_share == "pooled" and solar.num_models == 5
+    assert np.all((shares > 0.05) & (shares < 0.95))
+    Xs = np.linspace(-0.5, 6.5, 11)[:, None]
+    d2 = (Xs - solar.centers.T) ** 2 * solar.W
+    experts = [*solar.local_models, solar.base_model]
+    predictions = [model.predict(Xs, include_likelihood=False) for model in experts]
+    V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)
+    c = solar.weighting_sharpness
+    p = np.hstack([np.exp(-c * d2 / (-2.0 * np.log(solar.w_gen))), np.full((len(Xs), 1), np.exp(-c))]) / V
+    p /= p.sum(axis=1, keepdims=True)
+    p = np.hstack([p[:, :-1] * (1 - shares), p[:, -1:] + p[:, :-1] @ shares[:, None]])
+    expected = solar.output_scale * sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
+    np.testing.assert_allclose(solar.predict(Xs)[0], expected, rtol=1e-9, atol=1e-12)
+    for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(solar.snapshot().fallback_shares, shares)
+
+
+def test_fallback_shares_change_the_mixture_not_what_the_models_learn():
+    pooled, none = noisy_grown(), noisy_grown(fallback_share="none")
+    np.testing.assert_array_equal(pooled.base_model.param_array, none.base_model.param_array)
+    for a, b in zip(pooled.local_models, none.local_models):
+        np.testing.assert_array_equal(a.param_array, b.param_array)
+    np.testing.assert_array_equal(none.fallback_shares, np.zeros(5))
+    assert none._state.reservoir is None and none.snapshot().fallback_shares is None
+    Xs = np.linspace(0.0, 6.0, 13)[:, None]
+    assert not np.allclose(pooled.predict(Xs)[0], none.predict(Xs)[0])
+    assert_same_state(
+        state_of(noisy_grown(base_fallback=False)),
+        state_of(noisy_grown(base_fallback=False, fallback_share="none")),
+    )
+
+
+def test_fallback_shares_are_zero_until_enough_models_have_pairs_kept():
+    solar = SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0)
+    solar.initialize(*sine_batch(0.0, 1.0, seed=0, noise=0.3))
+    solar.update(*sine_batch(1.0, 3.0, seed=1, noise=0.3))
+    assert 1 < solar.num_models < 4
+    np.testing.assert_array_equal(solar.fallback_shares, np.zeros(solar.num_models))
+
+
+def test_each_local_model_keeps_at_most_validation_pairs_of_its_own_pairs():
+    solar = noisy_grown(validation_pairs=7)
+    reservoir = solar._state.reservoir
+    np.testing.assert_array_equal(reservoir.seen, solar.pair_counts)
+    given = np.vstack([sine_batch(float(i), i + 1.0, seed=i, noise=0.3)[0] for i in range(6)])
+    for k in range(solar.num_models):
+        X, Y = reservoir.pairs(k)
+        assert X.shape[0] == min(7, solar.pair_counts[k])
+        assert np.all(np.isin(X[:, 0], given[:, 0]))
+
+
+def test_a_failure_while_scoring_the_shares_leaves_the_model_as_it_was(monkeypatch):
+    solar = noisy_grown()
+    before, reservoir = state_of(solar), solar._state.reservoir
+
+    def failing(*args):
+        raise np.linalg.LinAlgError("injected failure in scoring")
+
+    monkeypatch.setattr(solar_module, "log_error_ratios", failing)
+    with pytest.raises(np.linalg.LinAlgError, match="injected"):
+        solar.update(*sine_batch(6.0, 7.0, seed=6, noise=0.3))
+    assert_same_state(before, state_of(solar))
+    assert solar._state.reservoir is reservoir
 
 
 def test_base_fallback_sits_at_fallback_distance_times_the_generation_distance():
@@ -860,6 +946,9 @@ def test_predict_shapes_and_positive_variance():
         ({"weighting_sharpness": 0.0}, "weighting_sharpness must be positive and finite, got 0.0"),
         ({"weighting_sharpness": float("inf")}, "weighting_sharpness must be positive and finite"),
         ({"weighting_sharpness": "sharp"}, "weighting_sharpness must be a number"),
+        ({"fallback_share": "mean"}, r"fallback_share must be one of \('pooled', 'none'\)"),
+        ({"validation_pairs": 0}, "validation_pairs must be an integer >= 1"),
+        ({"validation_pairs": 2.5}, "validation_pairs must be an integer >= 1"),
     ],
 )
 def test_bad_settings_are_rejected(kwargs, message):

@@ -20,6 +20,7 @@ from ..gp.lazy import LazyOSGPR
 from ..gp.linalg import single_threaded
 from ..metrics import log_density
 from ..validation import as_count, as_matrix, as_real, check_choice, matching_rows
+from .fallback_share import FALLBACK_SHARES, log_error_ratios, pooled_shares
 from .inducing import (
     generation_radius,
     initial_inducing_inputs,
@@ -29,6 +30,7 @@ from .inducing import (
 )
 from .mixture import WEIGHTING_RULES, WEIGHTING_VARIANCES, check_rule, mixture_predict
 from .partition import CAP_POLICIES, DROPPED, UNOPENED, Partition, log_proximity
+from .reservoir import PairReservoir
 from .snapshot import PredictorSnapshot
 
 logger = logging.getLogger(__name__)
@@ -57,6 +59,9 @@ BASE_GROWTH = 20
 MAX_BASE_INDUCING_FACTOR = 2
 """The default ``max_base_inducing`` as a multiple of ``base_inducing``."""
 
+VALIDATION_PAIRS = 30
+"""The default ``validation_pairs``: pairs of each local model its fallback share is scored on."""
+
 LOCAL_PRECISION_SHARPNESS = 2.0
 """The default ``c`` of ``"local_precision"``: weights ``exp(-c d_k^2 / d_gen^2) / V_k`` (see
 :class:`SolarGP`, ``weighting_sharpness``; docs/choices.md)."""
@@ -75,6 +80,9 @@ class _State:
     num_dropped: int
     num_unassigned: int  # pairs whose new model had too few pairs to open (min_new_pairs)
     rng: np.random.Generator  # advanced by this state's choices of inducing inputs
+    reservoir: PairReservoir | None  # the kept pairs of each local model (of (Y - c) / s), if scored
+    reservoir_rng: np.random.Generator | None  # advanced by the reservoir's draws
+    fallback_shares: np.ndarray | None  # [K] the share of each local model's weight the base takes
 
 
 class SolarGP:
@@ -171,6 +179,13 @@ class SolarGP:
         every query is that of a point at ``fallback_distance`` times the generation distance ``d_gen``
         (at 1, ``w_gen``: the proximity of a pair that just opens a model).
     :param fallback_distance: see ``base_fallback``; a positive number.
+    :param fallback_share: under ``base_fallback``, how much of each local model's mixture weight the
+        base model takes: ``"pooled"``, the probability that the base model predicts the local model's
+        pairs better, scored after every update on a uniform sample of ``validation_pairs`` of them,
+        each left out, and pooled across the local models (see :mod:`solar_gp.local.fallback_share`);
+        zero for all until ``MIN_SCORED_MODELS`` models have pairs kept. ``"none"``: the weights of the
+        mixture rule alone.
+    :param validation_pairs: the most pairs of each local model kept to score its fallback share.
     :param max_iters: optimiser iterations for each model at each update.
     :param noise_variance: initial Gaussian noise variance of the first model (of ``Y / s`` under
         ``scale_outputs``).
@@ -205,6 +220,8 @@ class SolarGP:
         base_collapse_guard: bool = True,
         base_fallback: bool = True,
         fallback_distance: float = 1.0,
+        fallback_share: str = "pooled",
+        validation_pairs: int = VALIDATION_PAIRS,
         max_iters: int = 10,
         noise_variance: float = 1e-2,
         seed: int | None = None,
@@ -256,6 +273,8 @@ class SolarGP:
             as_count(min_new_pairs, "min_new_pairs")
         if not fallback_distance > 0:
             raise ValueError(f"fallback_distance must be positive, got {fallback_distance!r}")
+        check_choice(fallback_share, "fallback_share", FALLBACK_SHARES)
+        as_count(validation_pairs, "validation_pairs")
         for name, flag in (
             ("inducing_region", inducing_region),
             ("scale_outputs", scale_outputs),
@@ -295,6 +314,8 @@ class SolarGP:
         self.base_collapse_guard = bool(base_collapse_guard)
         self.base_fallback = bool(base_fallback)
         self.fallback_distance = float(fallback_distance)
+        self.fallback_share = fallback_share
+        self.validation_pairs = int(validation_pairs)
         self.max_iters = int(max_iters)
         self.noise_variance = float(noise_variance)
         self.seed = seed
@@ -345,6 +366,12 @@ class SolarGP:
             )
         )
         base.name = "base"
+        reservoir = reservoir_rng = shares = None
+        if self._scores_fallback_shares:
+            reservoir_rng = rng.spawn(1)[0]
+            reservoir = PairReservoir.empty(X.shape[1], Y.shape[1], self.validation_pairs)
+            reservoir = reservoir.offered(X, Y, 0, reservoir_rng)
+            shares = pooled_shares(log_error_ratios(base, (first,), reservoir))
         self._state = _State(
             base=base,
             local=(first,),
@@ -355,6 +382,9 @@ class SolarGP:
             num_dropped=0,
             num_unassigned=0,
             rng=rng,
+            reservoir=reservoir,
+            reservoir_rng=reservoir_rng,
+            fallback_shares=shares,
         )
         logger.info(
             "initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing, self.base_inducing
@@ -370,7 +400,8 @@ class SolarGP:
         it; each pair then goes to its nearest local model or opens a new one (eq. 11), and under
         ``share_radius`` also to every existing local model whose center is that near; every local
         model that received pairs is updated from its own previous state (a new one from the base
-        model) and optimised. If anything fails, the exception propagates and the model is exactly as
+        model) and optimised, and under ``fallback_share="pooled"`` the fallback shares are scored
+        again. If anything fails, the exception propagates and the model is exactly as
         before.
 
         :param X: [N, d] new inputs.
@@ -382,6 +413,7 @@ class SolarGP:
         matching_rows(X, Y)
         Y = (Y - state.output_offset) / state.output_scale
         rng = copy.deepcopy(state.rng)
+        reservoir, reservoir_rng = state.reservoir, copy.deepcopy(state.reservoir_rng)
         base = self._updated_base(state.base, X, Y, rng, self._base_inducing_target(state))
         W = _model_metric(base)
         labels, partition = state.partition.assign(
@@ -426,6 +458,8 @@ class SolarGP:
                 local.append(model)
             else:
                 local[k] = model
+            if reservoir is not None:
+                reservoir = reservoir.offered(Xk, Yk, k, reservoir_rng)
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
@@ -439,7 +473,17 @@ class SolarGP:
             num_dropped=state.num_dropped + int(np.sum(labels == DROPPED)),
             num_unassigned=state.num_unassigned + int(np.sum(labels == UNOPENED)),
             rng=rng,
+            reservoir=reservoir,
+            reservoir_rng=reservoir_rng,
+            fallback_shares=None
+            if reservoir is None
+            else pooled_shares(log_error_ratios(base, local, reservoir)),
         )
+
+    @property
+    def _scores_fallback_shares(self) -> bool:
+        """Whether the fallback shares are scored: ``fallback_share="pooled"`` with a fallback expert."""
+        return self.fallback_share == "pooled" and self.base_fallback and self.w_gen > 0.0
 
     def _base_inducing_target(self, state: _State) -> int:
         """The inducing count the base model's next update grows towards: ``base_inducing``, plus one for
@@ -641,7 +685,8 @@ class SolarGP:
 
         Under ``base_fallback`` the base model's log proximity is that of a point at ``fallback_distance``
         times the generation distance under the mixture's metric ``gain W``: ``rho^2 gain log w_gen``
-        (``-c rho^2`` under ``"local_precision"``, ``rho = fallback_distance``).
+        (``-c rho^2`` under ``"local_precision"``, ``rho = fallback_distance``), and it takes the
+        fallback shares of the local models' weights when they are scored.
         """
         rule, gain = self._mixture_rule()
         options = {
@@ -656,6 +701,8 @@ class SolarGP:
                 fallback=state.base,
                 fallback_log_proximity=self.fallback_distance**2 * gain * np.log(self.w_gen),
             )
+            if state.fallback_shares is not None:
+                options["fallback_shares"] = state.fallback_shares
         return options
 
     def _mixture_rule(self) -> tuple[str, float]:
@@ -729,6 +776,13 @@ class SolarGP:
     def output_offset(self) -> np.ndarray:
         """``c`` [R]: the models learn ``(Y - c) / s`` (zeros unless ``center_outputs``)."""
         return self._require_state().output_offset.copy()
+
+    @property
+    def fallback_shares(self) -> np.ndarray:
+        """[K] the share of each local model's mixture weight the base model takes (see
+        ``fallback_share``; zeros when the shares are not scored)."""
+        shares = self._require_state().fallback_shares
+        return np.zeros(self.num_models) if shares is None else shares.copy()
 
     @property
     def num_dropped(self) -> int:
