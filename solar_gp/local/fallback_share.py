@@ -44,15 +44,22 @@ def log_error_ratios(base, local, reservoir: PairReservoir) -> list[np.ndarray]:
     :param local: the K local models.
     :param reservoir: their kept pairs, in the units the models learn.
     """
+    base_errors = np.empty(0)
+    if reservoir.owners.size:
+        base_errors = leave_one_out_squared_error(base, reservoir.inputs, reservoir.outputs)
     ratios = []
     for k, model in enumerate(local):
-        X, Y = reservoir.pairs(k)
-        if X.shape[0] == 0:
+        mine = reservoir.owners == k
+        if not mine.any():
             ratios.append(np.empty(0))
             continue
-        local_error = np.maximum(leave_one_out_squared_error(model, X, Y), SQUARED_ERROR_FLOOR)
-        base_error = np.maximum(leave_one_out_squared_error(base, X, Y), SQUARED_ERROR_FLOOR)
-        ratios.append(np.log(local_error / base_error))
+        local_error = leave_one_out_squared_error(model, reservoir.inputs[mine], reservoir.outputs[mine])
+        ratios.append(
+            np.log(
+                np.maximum(local_error, SQUARED_ERROR_FLOOR)
+                / np.maximum(base_errors[mine], SQUARED_ERROR_FLOOR)
+            )
+        )
     return ratios
 
 
