@@ -311,22 +311,29 @@ def test_a_solar_gp_keeps_its_pairs_and_shares_through_the_file():
     np.testing.assert_array_equal(snapshot.fallback_shares, model.fallback_shares)
 
 
+def snapshot_saved_as(snapshot, version: int, field: str, path) -> PredictorSnapshot:
+    """``snapshot`` saved to ``path`` as format ``version`` wrote it, without the array entry ``field``
+    that the next version added, and loaded."""
+    buffer = io.BytesIO()
+    snapshot.save(buffer)
+
+    def rewrite(metadata, arrays):
+        metadata["format_version"] = version
+        name = metadata["PredictorSnapshot"].pop(field)
+        del arrays[name], metadata["arrays"][name]
+
+    path.write_bytes(rewritten(buffer.getvalue(), rewrite))
+    return PredictorSnapshot.load(path)
+
+
 def test_a_snapshot_saved_before_version_12_has_no_fallback_shares(tmp_path):
     model = SolarGP(8, 0.9, min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     model.initialize(*pairs(rng, 20))
     model.update(*pairs(rng, 30))
-    buffer = io.BytesIO()
-    model.snapshot().save(buffer)
-
-    def as_version_11(metadata, arrays):
-        metadata["format_version"] = 11
-        name = metadata["PredictorSnapshot"].pop("fallback_shares")
-        del arrays[name], metadata["arrays"][name]
-
-    path = tmp_path / "snapshot_v11.npz"
-    path.write_bytes(rewritten(buffer.getvalue(), as_version_11))
-    assert PredictorSnapshot.load(path).fallback_shares is None
+    assert model.snapshot().fallback_shares is not None
+    loaded = snapshot_saved_as(model.snapshot(), 11, "fallback_shares", tmp_path / "snapshot_v11.npz")
+    assert loaded.fallback_shares is None
 
 
 def test_a_solar_gp_saved_before_version_11_keeps_its_base_model_of_fixed_size(tmp_path):
@@ -369,17 +376,7 @@ def test_a_solar_gp_with_centered_outputs_is_saved_with_its_offset(tmp_path):
 
 
 def test_a_snapshot_saved_before_version_10_has_no_output_offset(tmp_path):
-    buffer = io.BytesIO()
-    trained_solar().snapshot().save(buffer)
-
-    def as_version_9(metadata, arrays):
-        metadata["format_version"] = 9
-        name = metadata["PredictorSnapshot"].pop("output_offset")
-        del arrays[name], metadata["arrays"][name]
-
-    path = tmp_path / "snapshot_v9.npz"
-    path.write_bytes(rewritten(buffer.getvalue(), as_version_9))
-    loaded = PredictorSnapshot.load(path)
+    loaded = snapshot_saved_as(trained_solar().snapshot(), 9, "output_offset", tmp_path / "snapshot_v9.npz")
     np.testing.assert_array_equal(loaded.output_offset, np.zeros(2))
     assert_same_prediction(
         trained_solar().snapshot(), loaded, np.random.default_rng(8).uniform(-2, 2, (6, 2))
@@ -411,17 +408,17 @@ def test_a_solar_gp_saved_before_version_7_weighs_with_the_sharpness_it_had(tmp_
     assert round_tripped(SolarGP(8, 0.9, weighting_sharpness=3.0)).weighting_sharpness == 3.0
 
 
+MIXTURE_BEFORE_VERSION_6 = {
+    "weighting_variance": "predictive",
+    "weighting_sharpness": 4.0,
+    "fallback_share": "none",
+}
+"""The mixture of a SolarGP saved before format version 6: weighed by predictive variance, sharpness 4
+(version 7), no fallback shares (version 12)."""
+
+
 def test_a_solar_gp_saved_before_version_6_weighs_its_models_by_predictive_variance(tmp_path):
-    before = SolarGP(
-        8,
-        0.9,
-        weighting_variance="predictive",
-        weighting_sharpness=4.0,
-        fallback_share="none",
-        min_new_pairs=1,
-        max_iters=5,
-        seed=0,
-    )
+    before = SolarGP(8, 0.9, **MIXTURE_BEFORE_VERSION_6, min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 30))
@@ -461,16 +458,7 @@ def test_a_snapshot_saved_before_version_6_weighs_its_models_by_predictive_varia
 
 
 def test_a_solar_gp_saved_before_version_5_restricts_new_models_to_the_generation_distance(tmp_path):
-    before = SolarGP(
-        8,
-        0.9,
-        weighting_variance="predictive",
-        weighting_sharpness=4.0,
-        fallback_share="none",
-        min_new_pairs=1,
-        max_iters=5,
-        seed=0,
-    )
+    before = SolarGP(8, 0.9, **MIXTURE_BEFORE_VERSION_6, min_new_pairs=1, max_iters=5, seed=0)
     rng = np.random.default_rng(0)
     before.initialize(*pairs(rng, 20))
     before.update(*pairs(rng, 12))
@@ -491,10 +479,8 @@ def test_a_solar_gp_saved_before_version_4_starts_new_models_from_the_base_noise
     before = SolarGP(
         8,
         0.9,
-        weighting_variance="predictive",
-        weighting_sharpness=4.0,
+        **MIXTURE_BEFORE_VERSION_6,
         new_model_noise="base",
-        fallback_share="none",
         min_new_pairs=1,
         max_iters=5,
         seed=0,
@@ -518,9 +504,7 @@ def test_a_solar_gp_saved_before_version_3_loads_with_the_behaviour_it_had(tmp_p
         new_model_hyperparameters="learned",
         min_new_pairs=1,
         new_model_noise="base",
-        weighting_variance="predictive",
-        weighting_sharpness=4.0,
-        fallback_share="none",
+        **MIXTURE_BEFORE_VERSION_6,
         max_iters=5,
         seed=0,
     )
