@@ -463,6 +463,7 @@ class SolarGP:
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
+        shares = None if reservoir is None else pooled_shares(log_error_ratios(base, local, reservoir))
         self._state = _State(
             base=base,
             local=tuple(local),
@@ -475,9 +476,7 @@ class SolarGP:
             rng=rng,
             reservoir=reservoir,
             reservoir_rng=reservoir_rng,
-            fallback_shares=None
-            if reservoir is None
-            else pooled_shares(log_error_ratios(base, local, reservoir)),
+            fallback_shares=shares,
         )
 
     @property
