@@ -571,6 +571,26 @@ def test_fallback_shares_change_the_mixture_not_what_the_models_learn():
     )
 
 
+def test_the_fallback_share_setting_can_change_after_training():
+    """Switched off, the mixture is the rule's alone at once; switched on, pairs are kept from the next
+    update on, as for a model loaded from a file saved before the shares."""
+    pooled, none = noisy_grown(), noisy_grown(fallback_share="none")
+    Xs = np.linspace(0.0, 6.0, 13)[:, None]
+    pooled.fallback_share = "none"
+    np.testing.assert_array_equal(pooled.predict(Xs)[0], none.predict(Xs)[0])
+    pooled.update(*sine_batch(6.0, 7.0, seed=6, noise=0.3))
+    assert pooled._state.reservoir is None
+    before = none.pair_counts
+    none.fallback_share = "pooled"
+    none.update(*sine_batch(6.0, 7.0, seed=6, noise=0.3))
+    reservoir = none._state.reservoir
+    received = none.pair_counts - np.pad(before, (0, none.num_models - before.size))
+    np.testing.assert_array_equal(reservoir.seen, received)
+    assert received.sum() == 20 and reservoir.owners.size == np.minimum(received, 30).sum()
+    for ours, theirs in zip(none.snapshot().predict(Xs), none.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+
+
 def test_fallback_shares_are_zero_until_enough_models_have_pairs_kept():
     solar = SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0)
     solar.initialize(*sine_batch(0.0, 1.0, seed=0, noise=0.3))

@@ -413,7 +413,7 @@ class SolarGP:
         matching_rows(X, Y)
         Y = (Y - state.output_offset) / state.output_scale
         rng = copy.deepcopy(state.rng)
-        reservoir, reservoir_rng = state.reservoir, copy.deepcopy(state.reservoir_rng)
+        reservoir, reservoir_rng = self._reservoir_to_update(state)
         base = self._updated_base(state.base, X, Y, rng, self._base_inducing_target(state))
         W = _model_metric(base)
         labels, partition = state.partition.assign(
@@ -483,6 +483,19 @@ class SolarGP:
     def _scores_fallback_shares(self) -> bool:
         """Whether the fallback shares are scored: ``fallback_share="pooled"`` with a fallback expert."""
         return self.fallback_share == "pooled" and self.base_fallback and self.w_gen > 0.0
+
+    def _reservoir_to_update(self, state: _State) -> tuple[PairReservoir | None, np.random.Generator | None]:
+        """The kept pairs an update goes on from, and a copy of their generator: none unless the shares
+        are scored; none kept yet for a model whose shares were not scored before (a setting changed, or a
+        file saved before the shares existed)."""
+        if not self._scores_fallback_shares:
+            return None, None
+        if state.reservoir is None:
+            empty = PairReservoir.empty(self.input_dim, self.output_dim, self.validation_pairs)
+            seen = np.zeros(len(state.local), dtype=np.int64)
+            reservoir = PairReservoir(empty.inputs, empty.outputs, empty.owners, seen, self.validation_pairs)
+            return reservoir, copy.deepcopy(state.rng).spawn(1)[0]
+        return state.reservoir, copy.deepcopy(state.reservoir_rng)
 
     def _base_inducing_target(self, state: _State) -> int:
         """The inducing count the base model's next update grows towards: ``base_inducing``, plus one for
@@ -700,7 +713,7 @@ class SolarGP:
                 fallback=state.base,
                 fallback_log_proximity=self.fallback_distance**2 * gain * np.log(self.w_gen),
             )
-            if state.fallback_shares is not None:
+            if self._scores_fallback_shares and state.fallback_shares is not None:
                 options["fallback_shares"] = state.fallback_shares
         return options
 
