@@ -55,8 +55,8 @@ version 6 another, also a snapshot's (:data:`BEFORE_VERSION_6`), version 7 anoth
 (:data:`SOLAR_BEFORE_VERSION_7`; a snapshot holds its effect, the scaled metric, already), version 8
 another (:data:`SOLAR_BEFORE_VERSION_8`), version 9 another (:data:`SOLAR_BEFORE_VERSION_9`), version 10
 another and a state field, also a snapshot's (:data:`BEFORE_VERSION_10`), version 11 two more SolarGP
-settings (:data:`SOLAR_BEFORE_VERSION_11`), version 12 two more and three state fields, and a snapshot's
-fallback shares (:data:`BEFORE_VERSION_12`)."""
+settings (:data:`SOLAR_BEFORE_VERSION_11`), version 12 three more and four state fields, and a
+snapshot's fallback shares and offsets (:data:`BEFORE_VERSION_12`)."""
 
 SOLAR_BEFORE_VERSION_3 = {
     "settings": {"new_model_hyperparameters": "learned", "min_new_pairs": 1, "fallback_distance": 1.0},
@@ -99,8 +99,8 @@ SOLAR_BEFORE_VERSION_11 = {"settings": {"base_growth": None, "max_base_inducing"
 model kept ``base_inducing`` inducing inputs."""
 
 BEFORE_VERSION_12 = {
-    "settings": {"fallback_share": "none", "validation_pairs": 30},
-    "state": ("reservoir", "reservoir_rng", "fallback_shares"),
+    "settings": {"fallback_share": "none", "validation_pairs": 30, "fallback_evidence": False},
+    "state": ("reservoir", "reservoir_rng", "fallback_shares", "log_ratio"),
 }
 """What a SolarGP or a snapshot saved before format version 12 did without the settings and the state
 fields that version added: the base model took no share of the local models' weights, and no pairs were
@@ -615,9 +615,10 @@ def _check_solar_state(fields: dict) -> None:
 
 
 def _check_reservoir_state(fields: dict, num_models: int, input_dim: int, output_dim: int) -> None:
-    """The kept pairs, their generator and the fallback shares: all None, or one of each for K models."""
-    reservoir, rng, shares = (fields.get(name) for name in BEFORE_VERSION_12["state"])
-    if reservoir is None and rng is None and shares is None:
+    """The kept pairs, their generator, the fallback shares and ``rbar``: all None, or the first three for
+    K models (``rbar`` None until enough models are scored)."""
+    reservoir, rng, shares, log_ratio = (fields.get(name) for name in BEFORE_VERSION_12["state"])
+    if reservoir is None and rng is None and shares is None and log_ratio is None:
         return
     if not (
         isinstance(reservoir, PairReservoir)
@@ -631,6 +632,8 @@ def _check_reservoir_state(fields: dict, num_models: int, input_dim: int, output
         raise ValueError(f"the kept pairs must have {output_dim} outputs")
     if shares.shape != (num_models,) or not np.all((shares >= 0.0) & (shares <= 1.0)):
         raise ValueError(f"the fallback shares must be {num_models} numbers in [0, 1]")
+    if not (log_ratio is None or (isinstance(log_ratio, float) and np.isfinite(log_ratio))):
+        raise ValueError(f"the mean log error ratio must be a finite number or null, got {log_ratio!r}")
 
 
 def _encode_value(value, writer: _Writer, name: str) -> dict:
@@ -745,8 +748,9 @@ def _encode_snapshot(snapshot: PredictorSnapshot, writer: _Writer) -> dict:
             ],
         }
     meta["output_offset"] = writer.add("snapshot.output_offset", state["_output_offset"])
-    shares = state["_fallback_shares"]
-    meta["fallback_shares"] = None if shares is None else writer.add("snapshot.fallback_shares", shares)
+    for name in ("fallback_shares", "fallback_offsets"):
+        value = state[f"_{name}"]
+        meta[name] = None if value is None else writer.add(f"snapshot.{name}", value)
     meta["mixture"] = {
         "weighting": snapshot.weighting,
         "top_k": snapshot.top_k,
@@ -775,7 +779,12 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         if reader.metadata["format_version"] >= 10
         else None
     )
-    shares = meta.get("fallback_shares") if reader.metadata["format_version"] >= 12 else None
+    fallback = {
+        name: reader.array(_field(meta, name, str), 1)
+        if reader.metadata["format_version"] >= 12 and meta.get(name) is not None
+        else None
+        for name in ("fallback_shares", "fallback_offsets")
+    }
     common = dict(
         centers=arrays["centers"],
         W=arrays["W"],
@@ -784,7 +793,7 @@ def _decode_snapshot(meta: dict, reader: _Reader) -> PredictorSnapshot:
         woodbury_inv=[a[:m, :m] for a, m in zip(inverses, sizes)],
         noise_variance=arrays["noise_variance"],
         output_offset=output_offset,
-        fallback_shares=None if shares is None else reader.array(_field(meta, "fallback_shares", str), 1),
+        **fallback,
         **mixture,
     )
     kernel = _field(meta, "kernel", dict)

@@ -7,7 +7,7 @@ from scipy.special import expit
 
 from solar_gp import OSGPR
 from solar_gp.gp.lazy import LazyOSGPR
-from solar_gp.local.fallback_share import MIN_SCORED_MODELS, log_error_ratios, pooled_shares
+from solar_gp.local.fallback_share import MIN_SCORED_MODELS, log_error_ratios, mean_log_ratio, pooled_shares
 from solar_gp.local.reservoir import PairReservoir
 
 
@@ -15,6 +15,8 @@ def test_no_share_until_enough_models_have_kept_pairs():
     rng = np.random.default_rng(0)
     ratios = [rng.normal(3.0, 0.1, size=10) for _ in range(MIN_SCORED_MODELS - 1)] + [np.empty(0)] * 3
     np.testing.assert_array_equal(pooled_shares(ratios), np.zeros(MIN_SCORED_MODELS + 2))
+    assert mean_log_ratio(ratios) is None
+    np.testing.assert_allclose(mean_log_ratio(ratios, min_models=1), np.concatenate(ratios).mean())
     assert np.all(pooled_shares(ratios, min_models=MIN_SCORED_MODELS - 1)[: MIN_SCORED_MODELS - 1] > 0.99)
 
 

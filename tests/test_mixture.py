@@ -315,3 +315,33 @@ def test_fallback_shares_are_checked():
     for shares in ([1.5], [0.2, 0.3], [np.nan]):
         with pytest.raises(ValueError, match="fallback_shares must be 1 numbers in"):
             mixture_predict(models, centers, W, X, **options, fallback_shares=shares)
+
+
+def test_fallback_offsets_move_the_fallbacks_log_proximity_by_the_nearest_local_model():
+    rng = np.random.default_rng(13)
+    models, centers, W = (
+        [sparse_gp(rng, 0.0), sparse_gp(rng, 2.0), sparse_gp(rng, -1.0)],
+        np.array([[0.0, 0.0], [2.0, 2.0], [-1.0, -1.0]]),
+        np.ones(2),
+    )
+    fallback, offsets = sparse_gp(rng, 1.0), np.array([-2.0, 0.0, 1.5])
+    X = rng.normal(size=(9, 2)) + 0.5
+    options = dict(weighting="precision", fallback=fallback)
+    moved = mixture_predict(
+        models, centers, W, X, **options, fallback_log_proximity=-1.0, fallback_offsets=offsets
+    )
+    nearest = np.argmax(log_proximity(X, centers, W), axis=1)
+    assert len(set(nearest)) == 3
+    for k in range(3):
+        at = nearest == k
+        expected = mixture_predict(
+            models, centers, W, X[at], **options, fallback_log_proximity=-1.0 + offsets[k]
+        )
+        np.testing.assert_allclose(moved[0][at], expected[0], rtol=1e-12)
+        np.testing.assert_allclose(moved[1][at], expected[1], rtol=1e-12)
+    with pytest.raises(ValueError, match="fallback_offsets must be 3 finite numbers"):
+        mixture_predict(
+            models, centers, W, X, **options, fallback_log_proximity=-1.0, fallback_offsets=[0, np.inf, 0]
+        )
+    with pytest.raises(ValueError, match="offsets of a fallback expert"):
+        mixture_predict(models, centers, W, X, fallback_offsets=offsets)

@@ -309,6 +309,8 @@ def test_a_solar_gp_keeps_its_pairs_and_shares_through_the_file():
     model.snapshot().save(buffer)
     snapshot = PredictorSnapshot.load(io.BytesIO(buffer.getvalue()))
     np.testing.assert_array_equal(snapshot.fallback_shares, model.fallback_shares)
+    assert model._state.log_ratio is not None and loaded._state.log_ratio == model._state.log_ratio
+    np.testing.assert_array_equal(snapshot.fallback_offsets, model.snapshot().fallback_offsets)
 
 
 def snapshot_saved_as(snapshot, version: int, field: str, path) -> PredictorSnapshot:

@@ -156,7 +156,7 @@ def test_fallback_expert_and_output_scale_equal_reference(kernel, num_queries):
 
 @pytest.mark.parametrize("kernel", ["rbf", "matern52"])
 @pytest.mark.parametrize("num_queries", [1, 200])
-def test_fallback_shares_equal_reference(kernel, num_queries):
+def test_fallback_shares_and_offsets_equal_reference(kernel, num_queries):
     models, centers, W = first(5, 2, kernel)
     options = {
         "weighting": "precision",
@@ -164,9 +164,11 @@ def test_fallback_shares_equal_reference(kernel, num_queries):
         "fallback": models[4],
         "fallback_log_proximity": -1.5,
         "fallback_shares": [0.0, 0.25, 0.9, 1.0],
+        "fallback_offsets": [-3.0, 0.0, 0.5, 2.0],
     }
     snapshot = PredictorSnapshot.from_models(models[:4], centers[:4], W, **options)
     np.testing.assert_array_equal(snapshot.fallback_shares, options["fallback_shares"])
+    np.testing.assert_array_equal(snapshot.fallback_offsets, options["fallback_offsets"])
     assert not snapshot.fallback_shares.flags.writeable
     X = queries(np.random.default_rng(num_queries), centers, num_queries)
     restored = pickle.loads(pickle.dumps(snapshot))
@@ -177,6 +179,8 @@ def test_fallback_shares_equal_reference(kernel, num_queries):
         )
     with pytest.raises(ValueError, match="need a fallback expert"):
         PredictorSnapshot.from_models(models[:4], centers[:4], W, fallback_shares=[0.5] * 4)
+    with pytest.raises(ValueError, match="fallback_offsets need a fallback expert"):
+        PredictorSnapshot.from_models(models[:4], centers[:4], W, fallback_offsets=[0.5] * 4)
 
 
 def test_far_queries_equal_reference():

@@ -525,28 +525,36 @@ def test_base_fallback_weighs_the_base_model_as_an_expert_at_the_generation_dist
         np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
 
 
-def noisy_grown(**settings):
+def noisy_grown(num_inducing=6, **settings):
     """Six noisy adjacent batches: five local models whose own pairs the base model predicts about as
     well as they do, so that every fallback share is far from 0 and from 1."""
-    solar = SolarGP(num_inducing=6, w_gen=0.8, max_iters=MAX_ITERS, seed=0, **settings)
+    solar = SolarGP(num_inducing=num_inducing, w_gen=0.8, max_iters=MAX_ITERS, seed=0, **settings)
     solar.initialize(*sine_batch(0.0, 1.0, seed=0, noise=0.3))
     for i in range(1, 6):
         solar.update(*sine_batch(float(i), i + 1.0, seed=i, noise=0.3))
     return solar
 
 
-def test_the_base_model_takes_its_fallback_share_of_each_local_models_weight():
-    solar = noisy_grown()
-    shares = solar.fallback_shares
-    assert solar.fallback_share == "pooled" and solar.num_models == 5
-    assert np.all((shares > 0.05) & (shares < 0.95))
+@pytest.mark.parametrize("num_inducing", [6, 20])
+def test_the_base_model_takes_its_fallback_share_of_each_local_models_weight(num_inducing):
+    """The fallback's log proximity is ``-c``, plus ``rbar / 2`` where the nearest model holds M pairs
+    or more (``fallback_evidence``; at M = 20 some models hold fewer); then each local model hands it
+    its share."""
+    solar = noisy_grown(num_inducing)
+    shares, log_ratio = solar.fallback_shares, solar._state.log_ratio
+    assert solar.fallback_share == "pooled" and solar.fallback_evidence and solar.num_models >= 5
+    assert np.all((shares > 0.05) & (shares < 0.97))
+    informed = solar.pair_counts >= solar.num_inducing
+    assert log_ratio is not None and abs(log_ratio) > 0.01 and informed.any()
+    assert informed.all() == (num_inducing == 6)
     Xs = np.linspace(-0.5, 6.5, 11)[:, None]
     d2 = (Xs - solar.centers.T) ** 2 * solar.W
     experts = [*solar.local_models, solar.base_model]
     predictions = [model.predict(Xs, include_likelihood=False) for model in experts]
     V = np.stack([var.mean(axis=1) for _, var in predictions], axis=1)
     c = solar.weighting_sharpness
-    p = np.hstack([np.exp(-c * d2 / (-2.0 * np.log(solar.w_gen))), np.full((len(Xs), 1), np.exp(-c))]) / V
+    log_fallback = -c + 0.5 * log_ratio * informed[np.argmin(d2, axis=1)]
+    p = np.hstack([np.exp(-c * d2 / (-2.0 * np.log(solar.w_gen))), np.exp(log_fallback)[:, None]]) / V
     p /= p.sum(axis=1, keepdims=True)
     p = np.hstack([p[:, :-1] * (1 - shares), p[:, -1:] + p[:, :-1] @ shares[:, None]])
     expected = solar.output_scale * sum(p[:, [k]] * mean for k, (mean, _) in enumerate(predictions))
@@ -968,6 +976,7 @@ def test_predict_shapes_and_positive_variance():
         ({"weighting_sharpness": "sharp"}, "weighting_sharpness must be a number"),
         ({"fallback_share": "mean"}, r"fallback_share must be one of \('pooled', 'none'\)"),
         ({"validation_pairs": 0}, "validation_pairs must be an integer >= 1"),
+        ({"fallback_evidence": "yes"}, "fallback_evidence must be True or False"),
         ({"validation_pairs": 2.5}, "validation_pairs must be an integer >= 1"),
     ],
 )

@@ -15,7 +15,12 @@ empirical-Bayes shrinkage of a random-effects model (``sigma^2`` the mean within
 ``r``, ``tau^2`` the between-model variance of the means beyond what ``sigma^2`` explains). A few noisy
 pairs then borrow strength from every region; a region that differs from the rest, by more than its
 noise, keeps its own evidence. With fewer than ``MIN_SCORED_MODELS`` scored models the between-model
-variance cannot be estimated and every share is zero. See docs/choices.md.
+variance cannot be estimated and every share is zero.
+
+The same evidence also says how much better the local models predict, in general, than the base
+model: ``rbar / 2`` is the mean per-pair log likelihood ratio of the base model against them, with
+which SolarGP moves the base model's own log proximity in the mixture (``fallback_evidence``). See
+docs/choices.md.
 """
 
 from __future__ import annotations
@@ -63,6 +68,18 @@ def log_error_ratios(base, local, reservoir: PairReservoir) -> list[np.ndarray]:
     return ratios
 
 
+def mean_log_ratio(ratios: list[np.ndarray], min_models: int = MIN_SCORED_MODELS) -> float | None:
+    """``rbar``, the mean log ratio over every kept pair of every model, or None with fewer than
+    ``min_models`` models scored.
+
+    :param ratios: per local model, ``[n_k]`` its log ratios (possibly empty).
+    """
+    scored = [r for r in ratios if r.size]
+    if len(scored) < min_models:
+        return None
+    return float(np.mean(np.concatenate(scored)))
+
+
 def pooled_shares(ratios: list[np.ndarray], min_models: int = MIN_SCORED_MODELS) -> np.ndarray:
     """``[K]`` the fallback shares of the module docstring from the per-model log error ratios.
 
@@ -73,7 +90,7 @@ def pooled_shares(ratios: list[np.ndarray], min_models: int = MIN_SCORED_MODELS)
     scored = [k for k, r in enumerate(ratios) if r.size]
     if len(scored) < min_models:
         return shares
-    grand = float(np.mean(np.concatenate([ratios[k] for k in scored])))
+    grand = mean_log_ratio(ratios, min_models)
     sizes = np.array([ratios[k].size for k in scored], dtype=float)
     means = np.array([ratios[k].mean() for k in scored])
     spreads = [ratios[k].var(ddof=1) for k in scored if ratios[k].size > 1]

@@ -39,7 +39,8 @@ Which variance ``V_k`` the rules weigh by (``WEIGHTING_VARIANCES``):
 The mixture's own variance is that of the predictive densities either way (noise included).
 
 A fallback expert (one more model, of a constant log proximity) can also take a share of each local
-model's weight (``fallback_shares``, see :func:`shared_weights`).
+model's weight (``fallback_shares``, see :func:`shared_weights`), and its log proximity can depend on
+which local model is nearest to the query (``fallback_offsets``, see :func:`fallback_log_proximities`).
 """
 
 import numpy as np
@@ -128,6 +129,7 @@ def mixture_predict(
     fallback=None,
     fallback_log_proximity=None,
     fallback_shares=None,
+    fallback_offsets=None,
 ):
     """Reference local-model prediction: each model's ``predict``, weighted and combined.
 
@@ -152,6 +154,8 @@ def mixture_predict(
     :param fallback_log_proximity: a finite number, required with ``fallback``
     :param fallback_shares: None, or ``[K]`` numbers in [0, 1] (with ``fallback``): the share of each
         local model's weight handed to the fallback expert (see :func:`shared_weights`)
+    :param fallback_offsets: None, or ``[K]`` finite numbers (with ``fallback``): the fallback expert's
+        log proximity is raised by ``fallback_offsets[k]`` at queries whose nearest local model is k
     :returns: ``(mean, var)``, each ``[N, R]``
     """
     check_choice(weighting_variance, "weighting_variance", WEIGHTING_VARIANCES)
@@ -160,8 +164,14 @@ def mixture_predict(
         raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centers")
     models = list(models)
     if fallback is not None:
-        log_w = np.hstack([log_w, np.full((log_w.shape[0], 1), _check_log_proximity(fallback_log_proximity))])
+        log_fallback = np.full(log_w.shape[0], _check_log_proximity(fallback_log_proximity))
+        if fallback_offsets is not None:
+            offsets = check_fallback_offsets(fallback_offsets, log_w.shape[1])
+            log_fallback = fallback_log_proximities(log_w, log_fallback[0], offsets)
+        log_w = np.hstack([log_w, log_fallback[:, None]])
         models.append(fallback)
+    elif fallback_offsets is not None:
+        raise ValueError("fallback_offsets are offsets of a fallback expert's log proximity")
     predictions = [m.predict(np.asarray(X, dtype=float), include_likelihood=False) for m in models]
     means = output_scale * np.stack([mu for mu, _ in predictions])  # [K, N, R]
     latent = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
@@ -189,6 +199,20 @@ def shared_weights(p, shares):
     shared[:, :-1] -= handed
     shared[:, -1] += handed.sum(axis=1)
     return shared
+
+
+def fallback_log_proximities(log_w, log_proximity, offsets):
+    """[N] the fallback expert's log proximity at each query: ``log_proximity + offsets[k]``, k the local
+    model of largest ``log_w`` [N, K] (the nearest)."""
+    return log_proximity + offsets[np.argmax(log_w, axis=1)]
+
+
+def check_fallback_offsets(offsets, num_models):
+    """``offsets`` as ``[num_models]`` floats, which must be finite."""
+    offsets = np.array(offsets, dtype=float).reshape(-1)
+    if offsets.shape != (num_models,) or not np.all(np.isfinite(offsets)):
+        raise ValueError(f"fallback_offsets must be {num_models} finite numbers, got {offsets!r}")
+    return offsets
 
 
 def check_fallback_shares(shares, num_models):

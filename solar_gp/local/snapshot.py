@@ -13,8 +13,9 @@ For each local model k with inducing inputs ``Z_k`` the predictive moments at ``
     v_k(x)  = f_k(x) + noise_k
 
 which are then weighted by a rule of :mod:`solar_gp.local.mixture` (by ``v_k`` or by the latent
-``f_k``, the snapshot's ``weighting_variance``), each local model's weight shared with a fallback expert
-if the snapshot has ``fallback_shares``, and combined; the mixture's mean is shifted by the
+``f_k``, the snapshot's ``weighting_variance``; a fallback expert's log proximity raised by
+``fallback_offsets[k]`` where local model k is the nearest), each local model's weight shared with the
+fallback expert if the snapshot has ``fallback_shares``, and combined; the mixture's mean is shifted by the
 snapshot's ``output_offset`` (zeros unless its model centered its outputs).
 """
 
@@ -32,8 +33,10 @@ from solar_gp.local.mixture import (
     _check_log_proximity,
     _moments,
     _weights,
+    check_fallback_offsets,
     check_fallback_shares,
     check_rule,
+    fallback_log_proximities,
     shared_weights,
 )
 from solar_gp.local.partition import _check_metric
@@ -58,6 +61,7 @@ _STATE = (
     "_weighting_variance",
     "_fallback_log_proximity",
     "_fallback_shares",
+    "_fallback_offsets",
     "_output_offset",
 )
 """The pickled attributes."""
@@ -126,6 +130,8 @@ class PredictorSnapshot:
     :param fallback_shares: None, or (with a fallback expert) ``[K]`` numbers in [0, 1]: the share of
         each local model's weight the fallback expert takes
         (:func:`~solar_gp.local.mixture.shared_weights`)
+    :param fallback_offsets: None, or (with a fallback expert) ``[K]`` finite numbers: the fallback
+        expert's log proximity is raised by ``fallback_offsets[k]`` where local model k is the nearest
     :param output_offset: ``c`` ``[R]`` added to the mixture's mean (None: zeros)
     """
 
@@ -146,6 +152,7 @@ class PredictorSnapshot:
         weighting_variance="predictive",
         fallback_log_proximity=None,
         fallback_shares=None,
+        fallback_offsets=None,
         output_offset=None,
     ):
         top_k = check_rule(weighting, top_k)
@@ -159,6 +166,10 @@ class PredictorSnapshot:
             if fallback_log_proximity is None:
                 raise ValueError("fallback_shares need a fallback expert (fallback_log_proximity)")
             fallback_shares = check_fallback_shares(fallback_shares, centers.shape[0])
+        if fallback_offsets is not None:
+            if fallback_log_proximity is None:
+                raise ValueError("fallback_offsets need a fallback expert (fallback_log_proximity)")
+            fallback_offsets = check_fallback_offsets(fallback_offsets, centers.shape[0])
         W = _check_metric(W, input_dim)
         Z, woodbury_vector, woodbury_inv = _check_posteriors(
             Z, woodbury_vector, woodbury_inv, num_models, input_dim
@@ -188,6 +199,7 @@ class PredictorSnapshot:
             "_weighting_variance": weighting_variance,
             "_fallback_log_proximity": fallback_log_proximity,
             "_fallback_shares": fallback_shares,
+            "_fallback_offsets": fallback_offsets,
             "_output_offset": output_offset,
         }
         if not isinstance(kernels, RBFKernels):
@@ -222,6 +234,7 @@ class PredictorSnapshot:
         fallback=None,
         fallback_log_proximity=None,
         fallback_shares=None,
+        fallback_offsets=None,
     ):
         """Snapshot of K GPy sparse GP models with Gaussian likelihoods.
 
@@ -242,6 +255,7 @@ class PredictorSnapshot:
         :param fallback: one more model, a fallback expert (see ``fallback_log_proximity``)
         :param fallback_log_proximity: the fallback expert's log proximity at every query
         :param fallback_shares: see the constructor
+        :param fallback_offsets: see the constructor
         """
         models = [_predictive(m) for m in list(models) + ([] if fallback is None else [fallback])]
         if not (np.isfinite(output_scale) and output_scale > 0):
@@ -260,6 +274,7 @@ class PredictorSnapshot:
             weighting_variance=weighting_variance,
             fallback_log_proximity=None if fallback is None else fallback_log_proximity,
             fallback_shares=fallback_shares,
+            fallback_offsets=fallback_offsets,
             output_offset=output_offset,
         )
 
@@ -285,6 +300,11 @@ class PredictorSnapshot:
 
     def _mixture(self, log_w, means, latent):
         """Weights and mixture moments from ``_local_predictions``; ``(mean, var)``, each ``[N, R]``."""
+        if self._fallback_offsets is not None:
+            log_w = log_w.copy()
+            log_w[:, -1] = fallback_log_proximities(
+                log_w[:, :-1], self._fallback_log_proximity, self._fallback_offsets
+            )
         var = latent + self._noise_variance  # [N, K]
         weighed = latent if self._weighting_variance == "latent" else var
         p = _weights(log_w, weighed, self._weighting, self._top_k)  # [N, K]
@@ -390,6 +410,12 @@ class PredictorSnapshot:
     def fallback_shares(self):
         """The share of each local model's weight the fallback expert takes, ``[K]``, or None."""
         return self._fallback_shares
+
+    @property
+    def fallback_offsets(self):
+        """The fallback expert's log proximity offset where each local model is the nearest, ``[K]``, or
+        None."""
+        return self._fallback_offsets
 
     @property
     def numpy_only(self):

@@ -20,7 +20,7 @@ from ..gp.lazy import LazyOSGPR
 from ..gp.linalg import single_threaded
 from ..metrics import log_density
 from ..validation import as_count, as_matrix, as_real, check_choice, matching_rows
-from .fallback_share import FALLBACK_SHARES, log_error_ratios, pooled_shares
+from .fallback_share import FALLBACK_SHARES, log_error_ratios, mean_log_ratio, pooled_shares
 from .inducing import (
     generation_radius,
     initial_inducing_inputs,
@@ -83,6 +83,7 @@ class _State:
     reservoir: PairReservoir | None  # the kept pairs of each local model (of (Y - c) / s), if scored
     reservoir_rng: np.random.Generator | None  # advanced by the reservoir's draws
     fallback_shares: np.ndarray | None  # [K] the share of each local model's weight the base takes
+    log_ratio: float | None  # rbar, the mean log error ratio of the kept pairs (None: too few scored)
 
 
 class SolarGP:
@@ -186,6 +187,10 @@ class SolarGP:
         zero for all until ``MIN_SCORED_MODELS`` models have pairs kept. ``"none"``: the weights of the
         mixture rule alone.
     :param validation_pairs: the most pairs of each local model kept to score its fallback share.
+    :param fallback_evidence: under ``fallback_share="pooled"``, also raise the base model's log proximity
+        by ``rbar / 2``, the mean per-pair log likelihood ratio of the base model against the local
+        models over every kept pair (lowered where the local models predict better), at queries whose
+        nearest local model holds at least M pairs; from ``MIN_SCORED_MODELS`` scored models on.
     :param max_iters: optimiser iterations for each model at each update.
     :param noise_variance: initial Gaussian noise variance of the first model (of ``Y / s`` under
         ``scale_outputs``).
@@ -222,6 +227,7 @@ class SolarGP:
         fallback_distance: float = 1.0,
         fallback_share: str = "pooled",
         validation_pairs: int = VALIDATION_PAIRS,
+        fallback_evidence: bool = True,
         max_iters: int = 10,
         noise_variance: float = 1e-2,
         seed: int | None = None,
@@ -281,6 +287,7 @@ class SolarGP:
             ("center_outputs", center_outputs),
             ("base_collapse_guard", base_collapse_guard),
             ("base_fallback", base_fallback),
+            ("fallback_evidence", fallback_evidence),
         ):
             if not isinstance(flag, bool | np.bool_):
                 raise ValueError(f"{name} must be True or False, got {flag!r}")
@@ -316,6 +323,7 @@ class SolarGP:
         self.fallback_distance = float(fallback_distance)
         self.fallback_share = fallback_share
         self.validation_pairs = int(validation_pairs)
+        self.fallback_evidence = bool(fallback_evidence)
         self.max_iters = int(max_iters)
         self.noise_variance = float(noise_variance)
         self.seed = seed
@@ -366,12 +374,12 @@ class SolarGP:
             )
         )
         base.name = "base"
-        reservoir = reservoir_rng = shares = None
+        reservoir = reservoir_rng = None
         if self._scores_fallback_shares:
             reservoir_rng = rng.spawn(1)[0]
             reservoir = PairReservoir.empty(X.shape[1], Y.shape[1], self.validation_pairs)
             reservoir = reservoir.offered(X, Y, 0, reservoir_rng)
-            shares = pooled_shares(log_error_ratios(base, (first,), reservoir))
+        shares, log_ratio = _scored(base, (first,), reservoir)
         self._state = _State(
             base=base,
             local=(first,),
@@ -385,6 +393,7 @@ class SolarGP:
             reservoir=reservoir,
             reservoir_rng=reservoir_rng,
             fallback_shares=shares,
+            log_ratio=log_ratio,
         )
         logger.info(
             "initialised on %d pairs: M=%d, base M=%d", X.shape[0], self.num_inducing, self.base_inducing
@@ -463,7 +472,7 @@ class SolarGP:
         num_new = len(local) - len(state.local)
         if num_new:
             logger.info("opened %d new local model(s): %d in all", num_new, len(local))
-        shares = None if reservoir is None else pooled_shares(log_error_ratios(base, local, reservoir))
+        shares, log_ratio = _scored(base, local, reservoir)
         self._state = _State(
             base=base,
             local=tuple(local),
@@ -477,6 +486,7 @@ class SolarGP:
             reservoir=reservoir,
             reservoir_rng=reservoir_rng,
             fallback_shares=shares,
+            log_ratio=log_ratio,
         )
 
     @property
@@ -698,7 +708,8 @@ class SolarGP:
         Under ``base_fallback`` the base model's log proximity is that of a point at ``fallback_distance``
         times the generation distance under the mixture's metric ``gain W``: ``rho^2 gain log w_gen``
         (``-c rho^2`` under ``"local_precision"``, ``rho = fallback_distance``), and it takes the
-        fallback shares of the local models' weights when they are scored.
+        fallback shares of the local models' weights when they are scored; under ``fallback_evidence``
+        its log proximity moves by ``rbar / 2`` where the nearest local model holds at least M pairs.
         """
         rule, gain = self._mixture_rule()
         options = {
@@ -715,6 +726,9 @@ class SolarGP:
             )
             if self._scores_fallback_shares and state.fallback_shares is not None:
                 options["fallback_shares"] = state.fallback_shares
+                if self.fallback_evidence and state.log_ratio is not None:
+                    informed = state.partition.counts >= self.num_inducing
+                    options["fallback_offsets"] = 0.5 * state.log_ratio * informed
         return options
 
     def _mixture_rule(self) -> tuple[str, float]:
@@ -874,6 +888,15 @@ def held_out_log_density(model: LazyOSGPR, X: np.ndarray, Y: np.ndarray) -> floa
     """
     mean, var = model.predict(X)
     return float(np.sum(log_density(Y, mean, var)))
+
+
+def _scored(base, local, reservoir) -> tuple[np.ndarray | None, float | None]:
+    """The fallback shares ``[K]`` and ``rbar`` of the local models' kept pairs; ``(None, None)`` for no
+    reservoir (the shares not scored)."""
+    if reservoir is None:
+        return None, None
+    ratios = log_error_ratios(base, local, reservoir)
+    return pooled_shares(ratios), mean_log_ratio(ratios)
 
 
 def _root_mean_square(Y: np.ndarray) -> float:
