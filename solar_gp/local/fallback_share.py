@@ -32,7 +32,7 @@ from ..gp.leave_one_out import leave_one_out_squared_error
 from .reservoir import PairReservoir
 
 FALLBACK_SHARES = ("pooled", "none")
-"""How SolarGP sets the fallback shares: scored as above, or all zero (the mixture of the paper)."""
+"""How SolarGP sets the fallback shares: scored as above, or not at all (the mixture rule's weights alone)."""
 
 MIN_SCORED_MODELS = 4
 """Fewest local models with kept pairs for any share to be positive."""
