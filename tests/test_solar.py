@@ -564,6 +564,14 @@ def test_the_base_model_takes_its_fallback_share_of_each_local_models_weight(num
     np.testing.assert_array_equal(solar.snapshot().fallback_shares, shares)
 
 
+def test_fallback_shares_are_scored_for_a_kernel_other_than_rbf():
+    solar = noisy_grown(kernel=GPy.kern.Matern52(1, ARD=True))
+    assert solar.num_models >= 4 and np.all(solar.fallback_shares > 0.05)
+    Xs = np.linspace(-0.5, 6.5, 11)[:, None]
+    for ours, theirs in zip(solar.snapshot().predict(Xs), solar.predict(Xs)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+
+
 def test_fallback_shares_change_the_mixture_not_what_the_models_learn():
     pooled, none = noisy_grown(), noisy_grown(fallback_share="none")
     np.testing.assert_array_equal(pooled.base_model.param_array, none.base_model.param_array)
