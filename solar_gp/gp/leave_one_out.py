@@ -8,7 +8,7 @@ Under the collapsed bound a pair ``(x_i, y_i)`` enters ``q(u)`` through one Gaus
 
 and the leave-one-out predictive of ``y_i`` is ``N(mu_i, c_i + k(x_i, x_i) - a_i' k(Z, x_i) + s2)``:
 the model's prediction at ``x_i`` had it learned every pair but that one, with its inducing inputs and
-hyperparameters held (docs/choices.md). For a pair learned in an earlier batch of a streaming model the
+hyperparameters held (docs/maths.md). For a pair learned in an earlier batch of a streaming model the
 factor has been folded into the old posterior, and the cavity is an approximation; where it is not a
 proper density (``s_i >= s2``, or ``s_i = 0``) the model's own prediction is used.
 """
