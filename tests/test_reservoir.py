@@ -17,6 +17,7 @@ def test_a_reservoir_keeps_every_pair_until_full_then_its_size():
     empty = PairReservoir.empty(1, 1, size=4)
     first = empty.offered(np.arange(3.0)[:, None], np.zeros((3, 1)), 0, rng)
     assert empty.num_models == 0 and first.num_models == 1
+    np.testing.assert_array_equal(PairReservoir.empty(1, 1, size=4, num_models=3).seen, [0, 0, 0])
     np.testing.assert_array_equal(first.pairs(0)[0][:, 0], [0, 1, 2])
     both = first.offered(np.full((2, 1), 9.0), np.ones((2, 1)), 1, rng)
     full = both.offered(np.arange(3.0, 10.0)[:, None], np.zeros((7, 1)), 0, rng)

@@ -163,15 +163,19 @@ def mixture_predict(
     if log_w.shape[1] != len(models):
         raise ValueError(f"got {len(models)} models for {log_w.shape[1]} centers")
     models = list(models)
+    if fallback is None and fallback_shares is not None:
+        raise ValueError("fallback_shares are shares of the local models' weights for a fallback expert")
+    if fallback is None and fallback_offsets is not None:
+        raise ValueError("fallback_offsets are offsets of a fallback expert's log proximity")
     if fallback is not None:
         log_fallback = np.full(log_w.shape[0], _check_log_proximity(fallback_log_proximity))
         if fallback_offsets is not None:
-            offsets = check_fallback_offsets(fallback_offsets, log_w.shape[1])
-            log_fallback = fallback_log_proximities(log_w, log_fallback[0], offsets)
+            offsets = check_fallback_offsets(fallback_offsets, len(models))
+            log_fallback = fallback_log_proximities(log_w, log_fallback, offsets)
+        if fallback_shares is not None:
+            fallback_shares = check_fallback_shares(fallback_shares, len(models))
         log_w = np.hstack([log_w, log_fallback[:, None]])
         models.append(fallback)
-    elif fallback_offsets is not None:
-        raise ValueError("fallback_offsets are offsets of a fallback expert's log proximity")
     predictions = [m.predict(np.asarray(X, dtype=float), include_likelihood=False) for m in models]
     means = output_scale * np.stack([mu for mu, _ in predictions])  # [K, N, R]
     latent = output_scale**2 * np.stack([np.broadcast_to(v, mu.shape) for mu, v in predictions])
@@ -180,9 +184,7 @@ def mixture_predict(
     weighed = latent if weighting_variance == "latent" else variances
     p = mixture_weights(log_w, weighed.mean(axis=2).T, weighting, top_k=top_k)
     if fallback_shares is not None:
-        if fallback is None:
-            raise ValueError("fallback_shares are shares of the local models' weights for a fallback expert")
-        p = shared_weights(p, check_fallback_shares(fallback_shares, len(models) - 1))
+        p = shared_weights(p, fallback_shares)
     mean, var = combine(p, means, variances)
     return (mean if output_offset is None else mean + np.asarray(output_offset, dtype=float)), var
 
@@ -202,8 +204,8 @@ def shared_weights(p, shares):
 
 
 def fallback_log_proximities(log_w, log_proximity, offsets):
-    """[N] the fallback expert's log proximity at each query: ``log_proximity + offsets[k]``, k the local
-    model of largest ``log_w`` [N, K] (the nearest)."""
+    """[N] the fallback expert's log proximity at each query: ``log_proximity`` (a number, or [N]) plus
+    ``offsets[k]``, k the local model of largest ``log_w`` [N, K] (the nearest)."""
     return log_proximity + offsets[np.argmax(log_w, axis=1)]
 
 

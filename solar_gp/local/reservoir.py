@@ -58,10 +58,15 @@ class PairReservoir:
         object.__setattr__(self, "size", int(self.size))
 
     @classmethod
-    def empty(cls, input_dim: int, output_dim: int, size: int) -> PairReservoir:
-        """A reservoir of no models yet, for pairs of ``input_dim`` inputs and ``output_dim`` outputs."""
+    def empty(cls, input_dim: int, output_dim: int, size: int, num_models: int = 0) -> PairReservoir:
+        """A reservoir holding no pair, for pairs of ``input_dim`` inputs and ``output_dim`` outputs, of
+        ``num_models`` models that have offered none yet."""
         return cls(
-            np.empty((0, input_dim)), np.empty((0, output_dim)), np.empty(0, int), np.empty(0, int), size
+            np.empty((0, input_dim)),
+            np.empty((0, output_dim)),
+            np.empty(0, int),
+            np.zeros(num_models, int),
+            size,
         )
 
     @property

@@ -501,9 +501,9 @@ class SolarGP:
         if not self._scores_fallback_shares:
             return None, None
         if state.reservoir is None:
-            empty = PairReservoir.empty(self.input_dim, self.output_dim, self.validation_pairs)
-            seen = np.zeros(len(state.local), dtype=np.int64)
-            reservoir = PairReservoir(empty.inputs, empty.outputs, empty.owners, seen, self.validation_pairs)
+            reservoir = PairReservoir.empty(
+                self.input_dim, self.output_dim, self.validation_pairs, num_models=len(state.local)
+            )
             return reservoir, copy.deepcopy(state.rng).spawn(1)[0]
         return state.reservoir, copy.deepcopy(state.reservoir_rng)
 
